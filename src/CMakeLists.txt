@@ -1,0 +1,6 @@
+add_subdirectory(core)
+add_subdirectory(devices)
+add_subdirectory(cli)
+if(SLSTUDIO_BUILD_APP)
+  add_subdirectory(app)
+endif()
