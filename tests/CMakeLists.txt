@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(sltestsupport STATIC support/test_support.cpp)
+add_library(sltestsupport STATIC support/test_support.cpp support/codec_harness.cpp)
 target_include_directories(sltestsupport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(sltestsupport PUBLIC SLSTUDIO_DATA_DIR="${SLSTUDIO_DATA_DIR}"
   SLSTUDIO_CLI_PATH="$<TARGET_FILE:slstudio-cli>")

@@ -1,0 +1,146 @@
+// `slstudio-cli reconstruct`: decodes a captured frame folder and triangulates a point cloud.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "cli/command.h"
+#include "core/calibration/calibration_data.h"
+#include "core/codec/codec.h"
+#include "core/error.h"
+#include "core/io/frame_sequence_io.h"
+#include "core/io/point_cloud_io.h"
+#include "core/triangulation/triangulator.h"
+
+namespace sl::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+void writeImage(const std::string& path, const cv::Mat& img, const char* what) {
+    bool ok = false;
+    try {
+        ok = cv::imwrite(path, img);
+    } catch (const cv::Exception&) {
+    }
+    if (!ok) throw CloudIoError(std::string("cannot write the ") + what + " image '" + path + "'");
+}
+
+// up/vp as 32-bit float TIFF (exact), or an 8-bit visualisation for other extensions.
+void writeCoordinate(const std::string& path, const cv::Mat& coord, const cv::Mat& mask,
+                     double extent, const char* what) {
+    if (coord.empty()) throw Error(std::string("the decoder produced no ") + what);
+    const bool tiff = path.size() > 4 && (path.substr(path.size() - 4) == ".tif" ||
+                                          path.substr(path.size() - 5) == ".tiff");
+    if (tiff) {
+        writeImage(path, coord, what);
+        return;
+    }
+    cv::Mat vis;
+    coord.convertTo(vis, CV_8U, 255.0 / extent);
+    vis.setTo(0, mask == 0);
+    writeImage(path, vis, what);
+}
+
+int runReconstruct(const Args& args) {
+    args.allowOnly({"codec", "dir", "calibration", "frames", "out", "up", "vp", "mask", "shading",
+                    "correct-projector-distortion"});
+    const std::string codec = args.get("codec", "PhaseShift2x3");
+    CodecDir dir;
+    try {
+        dir = parseCodecDir(args.get("dir", "h"));
+    } catch (const CodecError& e) {
+        throw UsageError{e.what()};
+    }
+    const std::string calPath = args.get("calibration");
+    const std::string framesDir = args.get("frames");
+    const std::string out = args.get("out");
+    if (!CodecRegistry::instance().find(codec))
+        throw UsageError{"unknown codec '" + codec + "' (see 'slstudio-cli codecs')"};
+
+    const CalibrationData cal = CalibrationData::load(calPath);
+    const CodecParams params{cal.screenResX, cal.screenResY, dir};
+    auto decoder = CodecRegistry::instance().createDecoder(codec, params);
+
+    auto t0 = Clock::now();
+    const FrameSequence frames = readFrameSequence(framesDir);
+    const double readMs = msSince(t0);
+    try {
+        checkFrameSequence(frames, decoder->numPatterns(), cal.frameSize(), framesDir);
+    } catch (const FrameError& e) {
+        throw FrameError(std::string(e.what()) + " (codec " + codec + ", direction " +
+                         toString(dir) + ", calibration '" + calPath + "')");
+    }
+
+    TriangulatorOptions topt;
+    topt.correctProjectorDistortion = args.flag("correct-projector-distortion");
+    t0 = Clock::now();
+    const Triangulator triangulator(cal, topt);
+    const double setupMs = msSince(t0);
+
+    t0 = Clock::now();
+    const DecodedMaps maps = decoder->decode(frames);
+    const double decodeMs = msSince(t0);
+    t0 = Clock::now();
+    const PointCloud cloud = triangulator.triangulate(maps);
+    const double triMs = msSince(t0);
+
+    const int valid = cloud.countValid();
+    if (valid == 0) {
+        std::cerr << "slstudio-cli reconstruct: no valid points (mask empty); nothing written\n";
+        return kFailure;
+    }
+    if (args.has("up")) writeCoordinate(args.get("up"), maps.up, maps.mask, cal.screenResX, "up");
+    if (args.has("vp")) writeCoordinate(args.get("vp"), maps.vp, maps.mask, cal.screenResY, "vp");
+    if (args.has("mask")) writeImage(args.get("mask"), maps.mask, "mask");
+    if (args.has("shading")) writeImage(args.get("shading"), maps.shading, "shading");
+    t0 = Clock::now();
+    writePointCloud(out, cloud);
+    const double writeMs = msSince(t0);
+
+    double zmin = 1e30, zmax = -1e30;
+    for (int y = 0; y < cloud.xyz.rows; ++y)
+        for (int x = 0; x < cloud.xyz.cols; ++x) {
+            const float z = cloud.xyz.at<cv::Vec3f>(y, x)[2];
+            if (z == z) {
+                zmin = std::min<double>(zmin, z);
+                zmax = std::max<double>(zmax, z);
+            }
+        }
+    std::printf("frames:        %zu x %dx%d from %s (read %.1f ms)\n", frames.size(),
+                frames[0].cols, frames[0].rows, framesDir.c_str(), readMs);
+    std::printf("codec:         %s, direction %s, projector %dx%d\n", codec.c_str(),
+                toString(dir).c_str(), cal.screenResX, cal.screenResY);
+    std::printf("valid points:  %d of %d (%.1f %%)\n", valid, cloud.xyz.rows * cloud.xyz.cols,
+                100.0 * valid / (cloud.xyz.rows * cloud.xyz.cols));
+    std::printf("depth range:   %.1f .. %.1f mm\n", zmin, zmax);
+    std::printf("decode:        %.2f ms\n", decodeMs);
+    std::printf("triangulate:   %.2f ms (ray table %.0f ms, once per calibration)\n", triMs,
+                setupMs);
+    std::printf("wrote:         %s (%.0f ms)\n", out.c_str(), writeMs);
+    return kOk;
+}
+
+SL_CLI_COMMAND({"reconstruct", "decode a frame folder and triangulate a point cloud",
+                "usage: slstudio-cli reconstruct --calibration FILE --frames DIR --out FILE.ply|.pcd\n"
+                "                                [--codec C] [--dir h|v|both] [--up FILE] [--vp FILE]\n"
+                "                                [--mask FILE] [--shading FILE]\n"
+                "                                [--correct-projector-distortion]\n\n"
+                "  --codec C         codec the frames were captured with (default PhaseShift2x3)\n"
+                "  --dir D           h (default), v or both\n"
+                "  --calibration F   calibration.xml (its screenResX/Y define the pattern space)\n"
+                "  --frames DIR      folder with frameSeq_XX.* or patternFrames_XX.* frames\n"
+                "  --out FILE        .ply (binary, valid points) or .pcd (binary, organised)\n"
+                "  --up/--vp FILE    decoded coordinates: .tif = 32-bit float, else 8-bit image\n"
+                "  --mask/--shading FILE   8-bit images of the mask and the shading\n"
+                "  --correct-projector-distortion   use the calibration's kp as well\n\n"
+                "Exit codes: 0 ok, 1 no valid points, 2 usage, 3 bad input, 4 output failed.\n",
+                {"correct-projector-distortion"}, runReconstruct});
+
+}  // namespace
+}  // namespace sl::cli

@@ -1,0 +1,102 @@
+#include "core/codec/phase_tools.h"
+
+#include <opencv2/core/utility.hpp>
+
+namespace sl::pstools {
+
+cv::Mat phaseVector(int length, float phi0, float period) {
+    cv::Mat v(length, 1, CV_8U);
+    for (int i = 0; i < length; ++i) {
+        const float c = std::cos(kTwoPi * static_cast<float>(i) / period - phi0);
+        v.at<uchar>(i) = static_cast<uchar>(255.f * 0.5f * (1.f + c));
+    }
+    return v;
+}
+
+namespace {
+
+constexpr float kSqrt3 = 1.7320508075688772f;
+
+SL_SIMD_CLONES
+void phaseCue3Row(const uchar* __restrict f0, const uchar* __restrict f1,
+                  const uchar* __restrict f2, const uchar* __restrict c0,
+                  const uchar* __restrict c1, const uchar* __restrict c2, int n, float periods,
+                  float scale, float minShading, float maxResidual, float* __restrict coord,
+                  uchar* __restrict mask, uchar* __restrict shading) {
+    const float invTwoPi = 1.f / kTwoPi;
+    for (int x = 0; x < n; ++x) {
+        const float i0 = f0[x], i1 = f1[x], i2 = f2[x];
+        const float a = 2.f * i0 - i1 - i2, b = kSqrt3 * (i1 - i2);
+        const float phiF = atan2p(b, a);
+        const float mag = std::sqrt(a * a + b * b);  // = 3B
+        const float j0 = c0[x], j1 = c1[x], j2 = c2[x];
+        const float phiC = atan2p(kSqrt3 * (j1 - j2), 2.f * j0 - j1 - j2);
+        // Period index estimate, rounded; +periods keeps the truncation argument positive.
+        const float est = (periods * phiC - phiF) * invTwoPi;
+        const int pRound = static_cast<int>(est + 0.5f + periods) - static_cast<int>(periods);
+        const float residual = std::fabs((est - static_cast<float>(pRound)) * kTwoPi);
+        // The cue wraps at the screen edge: P = periods there means period 0.
+        const int pIdx = pRound >= static_cast<int>(periods) ? pRound - static_cast<int>(periods)
+                                                             : pRound;
+        coord[x] = (phiF + kTwoPi * static_cast<float>(pIdx)) * scale;
+        const bool ok = mag > minShading && residual < maxResidual && pIdx >= 0;
+        mask[x] = ok ? 255 : 0;
+        if (shading) shading[x] = static_cast<uchar>(mag > 255.f ? 255.f : mag + 0.5f);
+    }
+}
+
+SL_SIMD_CLONES
+void phase3Row(const uchar* __restrict f0, const uchar* __restrict f1, const uchar* __restrict f2,
+               int n, float scale, float minShading, float* __restrict coord,
+               uchar* __restrict mask, uchar* __restrict shading) {
+    for (int x = 0; x < n; ++x) {
+        const float i0 = f0[x], i1 = f1[x], i2 = f2[x];
+        const float a = 2.f * i0 - i1 - i2, b = kSqrt3 * (i1 - i2);
+        const float mag = std::sqrt(a * a + b * b);
+        coord[x] = atan2p(b, a) * scale;
+        mask[x] = mag > minShading ? 255 : 0;
+        if (shading) shading[x] = static_cast<uchar>(mag > 255.f ? 255.f : mag + 0.5f);
+    }
+}
+
+void allocate(const cv::Size& s, cv::Mat& coord, cv::Mat& mask, cv::Mat* shading) {
+    coord.create(s, CV_32F);
+    mask.create(s, CV_8U);
+    if (shading) shading->create(s, CV_8U);
+}
+
+}  // namespace
+
+void decodePhaseCue3(const FrameSequence& frames, int first, const PhaseCue3Params& p,
+                     cv::Mat& coord, cv::Mat& mask, cv::Mat* shading) {
+    CV_Assert(first >= 0 && first + 6 <= static_cast<int>(frames.size()));
+    const cv::Size s = frames[first].size();
+    allocate(s, coord, mask, shading);
+    const float periods = static_cast<float>(p.periods);
+    const float scale = p.extent / (kTwoPi * periods);
+    const cv::Mat* f = &frames[first];
+    cv::parallel_for_(cv::Range(0, s.height), [&](const cv::Range& r) {
+        for (int y = r.start; y < r.end; ++y)
+            phaseCue3Row(f[0].ptr<uchar>(y), f[1].ptr<uchar>(y), f[2].ptr<uchar>(y),
+                         f[3].ptr<uchar>(y), f[4].ptr<uchar>(y), f[5].ptr<uchar>(y), s.width,
+                         periods, scale, p.minShading, p.maxCueResidual, coord.ptr<float>(y),
+                         mask.ptr<uchar>(y), shading ? shading->ptr<uchar>(y) : nullptr);
+    });
+}
+
+void decodePhase3(const FrameSequence& frames, int first, float extent, float minShading,
+                  cv::Mat& coord, cv::Mat& mask, cv::Mat* shading) {
+    CV_Assert(first >= 0 && first + 3 <= static_cast<int>(frames.size()));
+    const cv::Size s = frames[first].size();
+    allocate(s, coord, mask, shading);
+    const float scale = extent / kTwoPi;
+    const cv::Mat* f = &frames[first];
+    cv::parallel_for_(cv::Range(0, s.height), [&](const cv::Range& r) {
+        for (int y = r.start; y < r.end; ++y)
+            phase3Row(f[0].ptr<uchar>(y), f[1].ptr<uchar>(y), f[2].ptr<uchar>(y), s.width, scale,
+                      minShading, coord.ptr<float>(y), mask.ptr<uchar>(y),
+                      shading ? shading->ptr<uchar>(y) : nullptr);
+    });
+}
+
+}  // namespace sl::pstools

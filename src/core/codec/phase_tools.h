@@ -1,0 +1,64 @@
+// Shared per-pixel machinery of the phase-shift codecs: pattern vectors (spec §1.2), a fast
+// atan2 with known accuracy, the fused 3-step + cue kernel with temporal unwrapping and a
+// consistency test. Kernels run over row pointers, are written so the compiler vectorises
+// them, and are compiled for AVX2 and baseline x86-64 (picked at run time).
+#pragma once
+
+#include <cmath>
+
+#include <opencv2/core.hpp>
+
+#include "core/codec/codec.h"
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define SL_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define SL_SIMD_CLONES
+#endif
+
+namespace sl::pstools {
+
+constexpr float kPi = 3.14159265358979f;
+constexpr float kTwoPi = 6.28318530717959f;
+
+// Spec §1.2: v(i) = trunc8(255 * 0.5 * (1 + cos(2*pi*i/period - phi0))), i = 0..L-1, computed
+// in single precision, returned as an L x 1 CV_8U column (transpose for horizontal patterns).
+cv::Mat phaseVector(int length, float phi0, float period);
+
+// atan2(y, x) mapped to [0, 2*pi). Minimax polynomial; max abs error < 2e-5 rad (tested).
+inline float atan2p(float y, float x) {
+    const float ax = std::fabs(x), ay = std::fabs(y);
+    const float mx = ax > ay ? ax : ay;
+    const float mn = ax > ay ? ay : ax;
+    const float t = mn / (mx + 1e-30f);
+    const float s = t * t;
+    float r = ((((-0.0117212f * s + 0.05265332f) * s - 0.11643287f) * s + 0.19354346f) * s -
+               0.33262347f) * s * t + 0.99997726f * t;
+    r = ay > ax ? 1.57079632679f - r : r;
+    r = x < 0.f ? kPi - r : r;
+    r = y < 0.f ? kTwoPi - r : r;
+    return r >= kTwoPi ? r - kTwoPi : r;
+}
+
+// Parameters of a 3-step fine phase + 3-step single-period cue decode (PhaseShift2x3 family).
+struct PhaseCue3Params {
+    int periods = 16;          // fine periods across the extent
+    float extent = 0;          // W for up, H for vp (projector pixels)
+    float minShading = 55.f;   // mask threshold on 3B (the magnitude3 scale of spec §1.2)
+    // Consistency limit on |n*phi_cue - phi_fine - 2*pi*P| (radians); spec §7.3 suggests pi/2.
+    float maxCueResidual = kPi / 2.f;
+};
+
+// Decodes frames[first .. first+5] (3 fine, 3 cue) into `coord` (CV_32F, projector pixels)
+// and `mask` (CV_8U 0/255). Writes `shading` (CV_8U, sat8(3B) of the fine frames) if non-null.
+// Unwrapping: P = round((n*phi_c - phi_f)/2pi) taken modulo n (the cue wraps at the screen
+// edge), pixels failing the consistency test are masked. Parallel over rows.
+void decodePhaseCue3(const FrameSequence& frames, int first, const PhaseCue3Params& p,
+                     cv::Mat& coord, cv::Mat& mask, cv::Mat* shading);
+
+// Single 3-step phase (one period over `extent`): coord = phi * extent / 2pi, shading = sat8(3B),
+// mask = 3B > minShading. Parallel over rows.
+void decodePhase3(const FrameSequence& frames, int first, float extent, float minShading,
+                  cv::Mat& coord, cv::Mat& mask, cv::Mat* shading);
+
+}  // namespace sl::pstools

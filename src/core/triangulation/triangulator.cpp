@@ -1,0 +1,252 @@
+#include "core/triangulation/triangulator.h"
+
+#include <cmath>
+#include <limits>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/utility.hpp>
+
+#include "core/codec/phase_tools.h"  // SL_SIMD_CLONES
+#include "core/error.h"
+
+namespace sl {
+
+int PointCloud::countValid() const {
+    int n = 0;
+    for (int y = 0; y < xyz.rows; ++y) {
+        const cv::Vec3f* p = xyz.ptr<cv::Vec3f>(y);
+        for (int x = 0; x < xyz.cols; ++x) n += std::isfinite(p[x][2]) ? 1 : 0;
+    }
+    return n;
+}
+
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// A projector pixel coordinate c (column for rows=0, row for rows=1) defines the plane
+// P_rows - c * P_2 through the projector centre. For the camera ray X = lambda * d with
+// d = (dx, dy, 1): lambda = -(a3 + c*b3) / (a.d + c * b.d).
+struct PlaneCoeffs {
+    float a0, a1, a2, a3;  // P_row
+    float b0, b1, b2, b3;  // -P_2
+};
+
+PlaneCoeffs planeCoeffs(const cv::Matx34d& P, int row) {
+    return {static_cast<float>(P(row, 0)),  static_cast<float>(P(row, 1)),
+            static_cast<float>(P(row, 2)),  static_cast<float>(P(row, 3)),
+            static_cast<float>(-P(2, 0)),   static_cast<float>(-P(2, 1)),
+            static_cast<float>(-P(2, 2)),   static_cast<float>(-P(2, 3))};
+}
+
+SL_SIMD_CLONES
+void planeRow(const float* __restrict rays, const float* __restrict coord,
+              const uchar* __restrict mask, int n, PlaneCoeffs k, float zmin, float zmax,
+              float* __restrict out) {
+    for (int x = 0; x < n; ++x) {
+        const float dx = rays[2 * x], dy = rays[2 * x + 1];
+        const float c = coord[x];
+        const float den = (k.a0 * dx + k.a1 * dy + k.a2) + c * (k.b0 * dx + k.b1 * dy + k.b2);
+        const float z = -(k.a3 + c * k.b3) / den;
+        const bool ok = mask[x] != 0 && z > zmin && z < zmax;  // false for NaN too
+        out[3 * x] = ok ? z * dx : kNaN;
+        out[3 * x + 1] = ok ? z * dy : kNaN;
+        out[3 * x + 2] = ok ? z : kNaN;
+    }
+}
+
+// Both directions: lambda minimising the squared distances of X = lambda*d to the two planes.
+SL_SIMD_CLONES
+void twoPlaneRow(const float* __restrict rays, const float* __restrict up,
+                 const float* __restrict vp, const uchar* __restrict mask, int n, PlaneCoeffs u,
+                 PlaneCoeffs v, float zmin, float zmax, float* __restrict out) {
+    for (int x = 0; x < n; ++x) {
+        const float dx = rays[2 * x], dy = rays[2 * x + 1];
+        const float cu = up[x], cv = vp[x];
+        const float nu0 = u.a0 + cu * u.b0, nu1 = u.a1 + cu * u.b1, nu2 = u.a2 + cu * u.b2;
+        const float ou = u.a3 + cu * u.b3;
+        const float nv0 = v.a0 + cv * v.b0, nv1 = v.a1 + cv * v.b1, nv2 = v.a2 + cv * v.b2;
+        const float ov = v.a3 + cv * v.b3;
+        const float su = nu0 * dx + nu1 * dy + nu2, sv = nv0 * dx + nv1 * dy + nv2;
+        const float wu = 1.f / (nu0 * nu0 + nu1 * nu1 + nu2 * nu2);
+        const float wv = 1.f / (nv0 * nv0 + nv1 * nv1 + nv2 * nv2);
+        const float z = -(wu * su * ou + wv * sv * ov) / (wu * su * su + wv * sv * sv);
+        const bool ok = mask[x] != 0 && z > zmin && z < zmax;
+        out[3 * x] = ok ? z * dx : kNaN;
+        out[3 * x + 1] = ok ? z * dy : kNaN;
+        out[3 * x + 2] = ok ? z : kNaN;
+    }
+}
+
+// Undistorts one normalised projector point by fixed-point iteration (Brown model).
+cv::Point2d undistortNormalised(cv::Point2d d, const cv::Vec<double, 5>& k) {
+    cv::Point2d p = d;
+    for (int i = 0; i < 20; ++i) {
+        const double r2 = p.x * p.x + p.y * p.y;
+        const double radial = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+        const double tx = 2 * k[2] * p.x * p.y + k[3] * (r2 + 2 * p.x * p.x);
+        const double ty = k[2] * (r2 + 2 * p.y * p.y) + 2 * k[3] * p.x * p.y;
+        p = {(d.x - tx) / radial, (d.y - ty) / radial};
+    }
+    return p;
+}
+
+cv::Point2d distortNormalised(cv::Point2d p, const cv::Vec<double, 5>& k) {
+    const double r2 = p.x * p.x + p.y * p.y;
+    const double radial = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+    return {p.x * radial + 2 * k[2] * p.x * p.y + k[3] * (r2 + 2 * p.x * p.x),
+            p.y * radial + k[2] * (r2 + 2 * p.y * p.y) + 2 * k[3] * p.x * p.y};
+}
+
+}  // namespace
+
+struct Triangulator::Impl {
+    CalibrationData cal;
+    TriangulatorOptions opt;
+    cv::Mat rays;  // CV_32FC2: undistorted normalised (x, y) of every raw camera pixel
+    cv::Matx34d Pp;
+    PlaneCoeffs planeU, planeV;
+    bool projectorDistorted = false;
+
+    // Converts a distorted projector coordinate pair to the ideal (undistorted) pixel pair.
+    cv::Point2d idealProjector(double u, double v) const {
+        const double fx = cal.Kp(0, 0), fy = cal.Kp(1, 1), cx = cal.Kp(0, 2), cy = cal.Kp(1, 2);
+        const double s = cal.Kp(0, 1);
+        const double ny = (v - cy) / fy;
+        const double nx = (u - cx - s * ny) / fx;
+        const cv::Point2d n = undistortNormalised({nx, ny}, cal.kp);
+        return {fx * n.x + s * n.y + cx, fy * n.y + cy};
+    }
+    // Projects a camera-frame point into the projector with distortion (pixels).
+    cv::Point2d projectDistorted(const cv::Vec3d& X) const {
+        const cv::Vec3d P = cal.Rp * X + cal.Tp;
+        const cv::Point2d d = distortNormalised({P[0] / P[2], P[1] / P[2]}, cal.kp);
+        return {cal.Kp(0, 0) * d.x + cal.Kp(0, 1) * d.y + cal.Kp(0, 2),
+                cal.Kp(1, 1) * d.y + cal.Kp(1, 2)};
+    }
+
+    void correctRow(int y, const DecodedMaps& maps, float* out) const;
+};
+
+Triangulator::Triangulator(const CalibrationData& calibration, const TriangulatorOptions& opt)
+    : impl_(std::make_unique<Impl>()) {
+    calibration.validate("triangulator calibration");
+    Impl& m = *impl_;
+    m.cal = calibration;
+    m.opt = opt;
+    const int w = calibration.frameWidth, h = calibration.frameHeight;
+
+    // Rays of the raw (distorted) camera grid, computed once.
+    cv::Mat pixels(h * w, 1, CV_64FC2);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) pixels.at<cv::Vec2d>(y * w + x) = cv::Vec2d(x, y);
+    cv::Mat undist;
+    cv::undistortPoints(pixels, undist, cv::Mat(calibration.Kc), cv::Mat(calibration.kc),
+                        cv::noArray(), cv::noArray(),
+                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40,
+                                         1e-12));
+    undist.reshape(2, h).convertTo(m.rays, CV_32FC2);
+
+    cv::Matx34d Rt;
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) Rt(r, c) = calibration.Rp(r, c);
+        Rt(r, 3) = calibration.Tp[r];
+    }
+    m.Pp = calibration.Kp * Rt;
+    m.planeU = planeCoeffs(m.Pp, 0);
+    m.planeV = planeCoeffs(m.Pp, 1);
+    for (int i = 0; i < 5; ++i) m.projectorDistorted |= calibration.kp[i] != 0.0;
+}
+
+Triangulator::~Triangulator() = default;
+Triangulator::Triangulator(Triangulator&&) noexcept = default;
+Triangulator& Triangulator::operator=(Triangulator&&) noexcept = default;
+
+const CalibrationData& Triangulator::calibration() const { return impl_->cal; }
+
+PointCloud Triangulator::triangulate(const DecodedMaps& maps) const {
+    PointCloud out;
+    triangulate(maps, out);
+    return out;
+}
+
+void Triangulator::Impl::correctRow(int y, const DecodedMaps& maps, float* out) const {
+    // Fixed-point refinement for projector distortion: the decoded coordinates are distorted
+    // projector pixels; with only one of them known the other is predicted from the current
+    // 3-D estimate, the pair is undistorted and the point re-intersected with the ideal plane.
+    const bool hasU = !maps.up.empty(), hasV = !maps.vp.empty();
+    const float* up = hasU ? maps.up.ptr<float>(y) : nullptr;
+    const float* vp = hasV ? maps.vp.ptr<float>(y) : nullptr;
+    const cv::Vec2f* ray = rays.ptr<cv::Vec2f>(y);
+    for (int x = 0; x < rays.cols; ++x) {
+        if (!std::isfinite(out[3 * x + 2])) continue;
+        cv::Vec3d X(out[3 * x], out[3 * x + 1], out[3 * x + 2]);
+        const cv::Vec3d d(ray[x][0], ray[x][1], 1.0);
+        const int iters = (hasU && hasV) ? 1 : opt.projectorDistortionIterations;
+        for (int it = 0; it < iters; ++it) {
+            const cv::Point2d pred = projectDistorted(X);
+            const cv::Point2d ideal = idealProjector(hasU ? up[x] : pred.x, hasV ? vp[x] : pred.y);
+            // Intersect the ray with the plane(s) of the ideal coordinates.
+            double num = 0, den = 0;
+            auto addPlane = [&](int row, double c) {
+                cv::Vec4d pl;
+                for (int j = 0; j < 4; ++j) pl[j] = Pp(row, j) - c * Pp(2, j);
+                const double s = pl[0] * d[0] + pl[1] * d[1] + pl[2];
+                const double wgt = 1.0 / (pl[0] * pl[0] + pl[1] * pl[1] + pl[2] * pl[2]);
+                num += wgt * s * pl[3];
+                den += wgt * s * s;
+            };
+            if (hasU) addPlane(0, ideal.x);
+            if (hasV) addPlane(1, ideal.y);
+            const double z = -num / den;
+            X = z * d;
+        }
+        const bool ok = X[2] > opt.minDepth && X[2] < opt.maxDepth;
+        out[3 * x] = ok ? static_cast<float>(X[0]) : kNaN;
+        out[3 * x + 1] = ok ? static_cast<float>(X[1]) : kNaN;
+        out[3 * x + 2] = ok ? static_cast<float>(X[2]) : kNaN;
+    }
+}
+
+void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
+    const Impl& m = *impl_;
+    const cv::Size size(m.cal.frameWidth, m.cal.frameHeight);
+    const bool hasU = !maps.up.empty(), hasV = !maps.vp.empty();
+    if (!hasU && !hasV) throw FrameError("triangulation needs up or vp; the decoder gave neither");
+    auto checkMap = [&](const cv::Mat& mat, const char* name, int type) {
+        if (mat.type() != type)
+            throw FrameError(std::string("triangulation: ") + name + " has the wrong type");
+        if (mat.size() != size)
+            throw FrameError(std::string("triangulation: ") + name + " is " +
+                             std::to_string(mat.cols) + "x" + std::to_string(mat.rows) +
+                             " but the calibration is for " + std::to_string(size.width) + "x" +
+                             std::to_string(size.height) + " camera frames");
+    };
+    if (hasU) checkMap(maps.up, "up", CV_32F);
+    if (hasV) checkMap(maps.vp, "vp", CV_32F);
+    checkMap(maps.mask, "mask", CV_8U);
+    if (!maps.shading.empty()) checkMap(maps.shading, "shading", CV_8U);
+
+    out.xyz.create(size, CV_32FC3);
+    out.shading = maps.shading.empty() ? cv::Mat(size, CV_8U, cv::Scalar(255)) : maps.shading;
+    const bool correct = m.opt.correctProjectorDistortion && m.projectorDistorted;
+    cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& r) {
+        for (int y = r.start; y < r.end; ++y) {
+            const float* rays = m.rays.ptr<float>(y);
+            const uchar* mask = maps.mask.ptr<uchar>(y);
+            float* o = out.xyz.ptr<float>(y);
+            if (hasU && hasV)
+                twoPlaneRow(rays, maps.up.ptr<float>(y), maps.vp.ptr<float>(y), mask, size.width,
+                            m.planeU, m.planeV, m.opt.minDepth, m.opt.maxDepth, o);
+            else if (hasU)
+                planeRow(rays, maps.up.ptr<float>(y), mask, size.width, m.planeU, m.opt.minDepth,
+                         m.opt.maxDepth, o);
+            else
+                planeRow(rays, maps.vp.ptr<float>(y), mask, size.width, m.planeV, m.opt.minDepth,
+                         m.opt.maxDepth, o);
+            if (correct) m.correctRow(y, maps, o);
+        }
+    });
+}
+
+}  // namespace sl
