@@ -18,7 +18,8 @@ option(SLSTUDIO_WITH_DC1394 "Build the IIDC (libdc1394) camera backend" ON)
 option(SLSTUDIO_WITH_GLFW "Build the GLFW projector backend" ON)
 
 # Warnings are ours to keep clean; no -march flags (Eigen types cross into Debian's PCL).
-add_compile_options(-Wall -Wextra)
+# Kernels rely on if-conversion of float selects: no errno, no FP traps.
+add_compile_options(-Wall -Wextra -fno-math-errno -fno-trapping-math)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)

@@ -1,6 +1,7 @@
 #include "core/codec/gray_code.h"
 
 #include <algorithm>
+#include <cstdint>
 
 #include <opencv2/core/utility.hpp>
 
@@ -30,25 +31,30 @@ cv::Mat grayPlane(int length, int bit) {
 
 int planesFor(int nbits, int wanted) { return std::min(nbits, wanted); }
 
-// Decodes `planes` bit planes starting at frames[first] into stripe-centre coordinates.
+// Adds one bit plane to the per-pixel code: bit = pixel brighter than the mid-level.
 SL_SIMD_CLONES
-void grayRow(const uchar* const* planeRows, int planes, const uchar* __restrict on,
-             const uchar* __restrict off, int n, int nbits, int extent, float* __restrict coord) {
-    const int missing = nbits - planes;
+void accumulatePlane(const uchar* __restrict plane, const uchar* __restrict on,
+                     const uchar* __restrict off, int n, uint16_t* __restrict code) {
+    for (int x = 0; x < n; ++x) {
+        const int mid2 = on[x] + off[x];
+        code[x] = static_cast<uint16_t>((code[x] << 1) | (2 * plane[x] > mid2 ? 1 : 0));
+    }
+}
+
+// Gray -> binary over the projected (most significant) bits, then the stripe centre.
+SL_SIMD_CLONES
+void codeToCoordinate(const uint16_t* __restrict code, int n, int missing, int extent,
+                      float* __restrict coord) {
     const float stripe = static_cast<float>(1 << missing);
     const float centre = (stripe - 1.f) * 0.5f;
     const float maxCoord = static_cast<float>(extent - 1);
     for (int x = 0; x < n; ++x) {
-        const int mid2 = on[x] + off[x];
-        unsigned g = 0;
-        for (int p = 0; p < planes; ++p)
-            g = (g << 1) | (2 * planeRows[p][x] > mid2 ? 1u : 0u);
-        // Gray -> binary over the projected (most significant) bits only.
+        unsigned g = code[x];
         g ^= g >> 1;
         g ^= g >> 2;
         g ^= g >> 4;
         g ^= g >> 8;
-        const float c = static_cast<float>(g) * stripe + centre;
+        const float c = static_cast<float>(static_cast<int>(g)) * stripe + centre;
         coord[x] = c < maxCoord ? c : maxCoord;
     }
 }
@@ -58,11 +64,13 @@ void decodeGray(const FrameSequence& frames, int first, int planes, int nbits, i
     const cv::Size s = frames[0].size();
     coord.create(s, CV_32F);
     cv::parallel_for_(cv::Range(0, s.height), [&](const cv::Range& r) {
-        std::vector<const uchar*> rows(planes);
+        std::vector<uint16_t> code(s.width);
         for (int y = r.start; y < r.end; ++y) {
-            for (int p = 0; p < planes; ++p) rows[p] = frames[first + p].ptr<uchar>(y);
-            grayRow(rows.data(), planes, frames[0].ptr<uchar>(y), frames[1].ptr<uchar>(y),
-                    s.width, nbits, extent, coord.ptr<float>(y));
+            std::fill(code.begin(), code.end(), 0);
+            for (int p = 0; p < planes; ++p)
+                accumulatePlane(frames[first + p].ptr<uchar>(y), frames[0].ptr<uchar>(y),
+                                frames[1].ptr<uchar>(y), s.width, code.data());
+            codeToCoordinate(code.data(), s.width, nbits - planes, extent, coord.ptr<float>(y));
         }
     });
 }

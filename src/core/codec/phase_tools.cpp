@@ -39,9 +39,9 @@ void phaseCue3Row(const uchar* __restrict f0, const uchar* __restrict f1,
         const int pIdx = pRound >= static_cast<int>(periods) ? pRound - static_cast<int>(periods)
                                                              : pRound;
         coord[x] = (phiF + kTwoPi * static_cast<float>(pIdx)) * scale;
-        const bool ok = mag > minShading && residual < maxResidual && pIdx >= 0;
+        const bool ok = (mag > minShading) & (residual < maxResidual) & (pIdx >= 0);
         mask[x] = ok ? 255 : 0;
-        if (shading) shading[x] = static_cast<uchar>(mag > 255.f ? 255.f : mag + 0.5f);
+        shading[x] = static_cast<uchar>(mag > 255.f ? 255.f : mag + 0.5f);
     }
 }
 
@@ -55,14 +55,19 @@ void phase3Row(const uchar* __restrict f0, const uchar* __restrict f1, const uch
         const float mag = std::sqrt(a * a + b * b);
         coord[x] = atan2p(b, a) * scale;
         mask[x] = mag > minShading ? 255 : 0;
-        if (shading) shading[x] = static_cast<uchar>(mag > 255.f ? 255.f : mag + 0.5f);
+        shading[x] = static_cast<uchar>(mag > 255.f ? 255.f : mag + 0.5f);
     }
 }
 
-void allocate(const cv::Size& s, cv::Mat& coord, cv::Mat& mask, cv::Mat* shading) {
+// Shading is always computed (it keeps the kernels branch-free); a scratch image receives it
+// when the caller does not want it.
+cv::Mat* allocate(const cv::Size& s, cv::Mat& coord, cv::Mat& mask, cv::Mat* shading,
+                  cv::Mat& scratch) {
     coord.create(s, CV_32F);
     mask.create(s, CV_8U);
-    if (shading) shading->create(s, CV_8U);
+    cv::Mat* out = shading ? shading : &scratch;
+    out->create(s, CV_8U);
+    return out;
 }
 
 }  // namespace
@@ -71,7 +76,8 @@ void decodePhaseCue3(const FrameSequence& frames, int first, const PhaseCue3Para
                      cv::Mat& coord, cv::Mat& mask, cv::Mat* shading) {
     CV_Assert(first >= 0 && first + 6 <= static_cast<int>(frames.size()));
     const cv::Size s = frames[first].size();
-    allocate(s, coord, mask, shading);
+    cv::Mat scratch;
+    shading = allocate(s, coord, mask, shading, scratch);
     const float periods = static_cast<float>(p.periods);
     const float scale = p.extent / (kTwoPi * periods);
     const cv::Mat* f = &frames[first];
@@ -80,7 +86,7 @@ void decodePhaseCue3(const FrameSequence& frames, int first, const PhaseCue3Para
             phaseCue3Row(f[0].ptr<uchar>(y), f[1].ptr<uchar>(y), f[2].ptr<uchar>(y),
                          f[3].ptr<uchar>(y), f[4].ptr<uchar>(y), f[5].ptr<uchar>(y), s.width,
                          periods, scale, p.minShading, p.maxCueResidual, coord.ptr<float>(y),
-                         mask.ptr<uchar>(y), shading ? shading->ptr<uchar>(y) : nullptr);
+                         mask.ptr<uchar>(y), shading->ptr<uchar>(y));
     });
 }
 
@@ -88,14 +94,15 @@ void decodePhase3(const FrameSequence& frames, int first, float extent, float mi
                   cv::Mat& coord, cv::Mat& mask, cv::Mat* shading) {
     CV_Assert(first >= 0 && first + 3 <= static_cast<int>(frames.size()));
     const cv::Size s = frames[first].size();
-    allocate(s, coord, mask, shading);
+    cv::Mat scratch;
+    shading = allocate(s, coord, mask, shading, scratch);
     const float scale = extent / kTwoPi;
     const cv::Mat* f = &frames[first];
     cv::parallel_for_(cv::Range(0, s.height), [&](const cv::Range& r) {
         for (int y = r.start; y < r.end; ++y)
             phase3Row(f[0].ptr<uchar>(y), f[1].ptr<uchar>(y), f[2].ptr<uchar>(y), s.width, scale,
                       minShading, coord.ptr<float>(y), mask.ptr<uchar>(y),
-                      shading ? shading->ptr<uchar>(y) : nullptr);
+                      shading->ptr<uchar>(y));
     });
 }
 

@@ -48,7 +48,7 @@ void planeRow(const float* __restrict rays, const float* __restrict coord,
         const float c = coord[x];
         const float den = (k.a0 * dx + k.a1 * dy + k.a2) + c * (k.b0 * dx + k.b1 * dy + k.b2);
         const float z = -(k.a3 + c * k.b3) / den;
-        const bool ok = mask[x] != 0 && z > zmin && z < zmax;  // false for NaN too
+        const bool ok = (mask[x] != 0) & (z > zmin) & (z < zmax);  // false for NaN too
         out[3 * x] = ok ? z * dx : kNaN;
         out[3 * x + 1] = ok ? z * dy : kNaN;
         out[3 * x + 2] = ok ? z : kNaN;
@@ -71,7 +71,7 @@ void twoPlaneRow(const float* __restrict rays, const float* __restrict up,
         const float wu = 1.f / (nu0 * nu0 + nu1 * nu1 + nu2 * nu2);
         const float wv = 1.f / (nv0 * nv0 + nv1 * nv1 + nv2 * nv2);
         const float z = -(wu * su * ou + wv * sv * ov) / (wu * su * su + wv * sv * sv);
-        const bool ok = mask[x] != 0 && z > zmin && z < zmax;
+        const bool ok = (mask[x] != 0) & (z > zmin) & (z < zmax);
         out[3 * x] = ok ? z * dx : kNaN;
         out[3 * x + 1] = ok ? z * dy : kNaN;
         out[3 * x + 2] = ok ? z : kNaN;

@@ -1,0 +1,140 @@
+// Decode and decode+triangulate benchmarks for every registered codec at the example camera
+// resolution (1688x1352), single-threaded and with all cores.
+//
+// Codecs with real example captures (PhaseShift2x3: skull_2x3, GrayCode: skull_gray) use them;
+// every other codec gets frames rendered from its own patterns through a smooth synthetic
+// camera-to-projector mapping with mild noise, so new codecs are benchmarked automatically.
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <random>
+
+#include <benchmark/benchmark.h>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/calibration/calibration_data.h"
+#include "core/codec/codec.h"
+#include "core/io/frame_sequence_io.h"
+#include "core/triangulation/triangulator.h"
+
+namespace {
+
+std::string exampleDir() {
+    const char* env = std::getenv("SLSTUDIO_DATA");
+    return std::string(env && *env ? env : SLSTUDIO_DATA_DIR) + "/slstudio-example";
+}
+
+sl::CalibrationData calibration() {
+    const std::string path = exampleDir() + "/calibration/calibration.xml";
+    if (std::filesystem::exists(path)) return sl::CalibrationData::load(path);
+    // Without the example data: a rig of the same geometry class.
+    sl::CalibrationData c;
+    c.Kc = {2195, 0, 843.5, 0, 2195, 675.5, 0, 0, 1};
+    c.Kp = {2600, 0, 866, 0, 2600, 1109, 0, 0, 1};
+    c.Rp = {0.9644, -0.1203, 0.2355, 0.1534, 0.9799, -0.1276, -0.2154, 0.1592, 0.9635};
+    c.Tp = {-145.3, -36.5, 67.9};
+    c.frameWidth = 1688;
+    c.frameHeight = 1352;
+    c.screenResX = 1824;
+    c.screenResY = 1140;
+    return c;
+}
+
+sl::FrameSequence synthesize(const sl::Encoder& enc, cv::Size cam) {
+    cv::Mat mapx(cam, CV_32F), mapy(cam, CV_32F);
+    const int W = enc.params().screenCols, H = enc.params().screenRows;
+    for (int y = 0; y < cam.height; ++y)
+        for (int x = 0; x < cam.width; ++x) {
+            const float fx = static_cast<float>(x) / cam.width, fy = static_cast<float>(y) / cam.height;
+            mapx.at<float>(y, x) = (0.1f + 0.8f * fx + 0.02f * std::sin(6 * fy)) * W;
+            mapy.at<float>(y, x) = (0.1f + 0.8f * fy + 0.02f * std::sin(5 * fx)) * H;
+        }
+    std::mt19937 rng(7);
+    sl::FrameSequence frames;
+    for (int k = 0; k < enc.numPatterns(); ++k) {
+        cv::Mat f;
+        cv::remap(enc.fullPattern(k), f, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+        cv::Mat noise(cam, CV_8S);
+        cv::randn(noise, 0, 2);
+        cv::Mat g;
+        f.convertTo(g, CV_16S, 0.7, 20);
+        cv::add(g, noise, g, cv::noArray(), CV_16S);
+        g.convertTo(f, CV_8U);
+        frames.push_back(f);
+    }
+    return frames;
+}
+
+struct Fixture {
+    sl::CalibrationData cal = calibration();
+    std::unique_ptr<sl::Triangulator> tri;
+    std::map<std::string, sl::FrameSequence> cache;
+
+    const sl::FrameSequence& frames(const std::string& codec, sl::CodecDir dir) {
+        const std::string key = codec + "/" + sl::toString(dir);
+        auto it = cache.find(key);
+        if (it != cache.end()) return it->second;
+        const std::string ex = exampleDir();
+        sl::FrameSequence f;
+        if (dir == sl::CodecDir::Horizontal && codec == "PhaseShift2x3" &&
+            std::filesystem::exists(ex + "/skull_2x3"))
+            f = sl::readFrameSequence(ex + "/skull_2x3");
+        else if (dir == sl::CodecDir::Horizontal && codec == "GrayCode" &&
+                 std::filesystem::exists(ex + "/skull_gray"))
+            f = sl::readFrameSequence(ex + "/skull_gray");
+        else
+            f = synthesize(*sl::CodecRegistry::instance().createEncoder(
+                               codec, {cal.screenResX, cal.screenResY, dir}),
+                           cal.frameSize());
+        return cache.emplace(key, std::move(f)).first->second;
+    }
+};
+
+Fixture& fixture() {
+    static Fixture f;
+    if (!f.tri) f.tri = std::make_unique<sl::Triangulator>(f.cal);
+    return f;
+}
+
+void run(benchmark::State& state, const std::string& codec, sl::CodecDir dir, bool triangulate,
+         int threads) {
+    cv::setNumThreads(threads);
+    Fixture& fx = fixture();
+    auto dec = sl::CodecRegistry::instance().createDecoder(
+        codec, {fx.cal.screenResX, fx.cal.screenResY, dir});
+    const sl::FrameSequence& frames = fx.frames(codec, dir);
+    sl::PointCloud cloud;
+    for (auto _ : state) {
+        sl::DecodedMaps maps = dec->decode(frames);
+        if (triangulate) fx.tri->triangulate(maps, cloud);
+        benchmark::DoNotOptimize(maps.mask.data);
+    }
+    state.counters["valid_%"] = triangulate ? 100.0 * cloud.countValid() / fx.cal.frameSize().area() : 0;
+    cv::setNumThreads(-1);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const int cores = cv::getNumberOfCPUs();
+    for (const auto& name : sl::CodecRegistry::instance().names()) {
+        const sl::CodecInfo* info = sl::CodecRegistry::instance().find(name);
+        for (sl::CodecDir dir : {sl::CodecDir::Horizontal, sl::CodecDir::Both}) {
+            if (!info->supports(dir)) continue;
+            for (bool tri : {false, true})
+                for (int threads : {1, cores}) {
+                    const std::string label = name + "/" + sl::toString(dir) +
+                                              (tri ? "/decode+triangulate" : "/decode") +
+                                              "/threads:" + std::to_string(threads);
+                    benchmark::RegisterBenchmark(label.c_str(), [=](benchmark::State& s) {
+                        run(s, name, dir, tri, threads);
+                    })->Unit(benchmark::kMillisecond)->UseRealTime();
+                }
+        }
+    }
+    benchmark::Initialize(&argc, argv);
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+}
