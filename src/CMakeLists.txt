@@ -1,6 +1,6 @@
 add_subdirectory(core)
 add_subdirectory(devices)
 add_subdirectory(cli)
-if(SLSTUDIO_BUILD_APP)
+if(SLSTUDIO_BUILD_APP AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt)
   add_subdirectory(app)
 endif()
