@@ -1,0 +1,81 @@
+#include "core/codec/gray_code_phase_shift.h"
+
+#include <cmath>
+
+#include "core/codec/phase_chain.h"
+#include "core/error.h"
+
+namespace sl {
+
+namespace {
+void check(const GrayCodePhaseShiftOptions& o) {
+    if (o.steps < 3 || o.periodBits < 1 || o.periodBits > 10)
+        throw CodecError("GrayCodePhaseShift: need steps >= 3 and 1 <= periodBits <= 10");
+}
+}  // namespace
+
+GrayCodePhaseShiftEncoder::GrayCodePhaseShiftEncoder(const CodecParams& p, GrayCodePhaseShiftOptions o)
+    : AxisEncoder(p), o_(o) {
+    check(o_);
+}
+GrayCodePhaseShiftDecoder::GrayCodePhaseShiftDecoder(const CodecParams& p, GrayCodePhaseShiftOptions o)
+    : AxisDecoder(p), o_(o) {
+    check(o_);
+}
+
+cv::Mat GrayCodePhaseShiftEncoder::axisPattern(int k, const CodecAxis& a) const {
+    const double period = double(a.length) / (1 << o_.periodBits);
+    if (k < o_.steps) return phaseGroupPattern(k, o_.steps, period, a.length);
+    const int planes = o_.periodBits + 1;
+    const int bit = planes - 1 - (k - o_.steps);
+    cv::Mat row(1, a.length, CV_8U);
+    for (int c = 0; c < a.length; ++c) {
+        const uint32_t half = static_cast<uint32_t>(std::floor(2.0 * c / period));
+        row.at<uchar>(0, c) = ((kernels::grayEncode(half) >> bit) & 1u) ? 255 : 0;
+    }
+    return row;
+}
+
+AxisMaps GrayCodePhaseShiftDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
+    const cv::Size size = frames[0].size();
+    const int n = size.width, N = o_.steps, planes = o_.periodBits + 1;
+    const float period = static_cast<float>(double(a.length) / (1 << o_.periodBits));
+    const kernels::StepWeights w = kernels::StepWeights::uniform(N);
+    AxisMaps out;
+    out.coord.create(size, CV_32F);
+    out.mask.create(size, CV_8U);
+    out.shading.create(size, CV_8U);
+    const int periods = 1 << o_.periodBits;
+    kernels::forRows(size.height, [&](int r0, int r1) {
+        kernels::RowScratch s(5, n);
+        float *S = s.row(0), *C = s.row(1), *A = s.row(2), *phase = s.row(3), *B = s.row(4);
+        std::vector<uchar> mx(n);
+        std::vector<uint16_t> code(n);
+        std::vector<const uchar*> rows(N);
+        for (int y = r0; y < r1; ++y) {
+            for (int k = 0; k < N; ++k) rows[k] = frames[k].ptr<uchar>(y);
+            kernels::accumulateRow(rows.data(), w, n, S, C, A, mx.data());
+            kernels::phaseRow(S, C, 1.0f, n, phase, B);
+            std::fill(code.begin(), code.end(), uint16_t(0));
+            for (int p = 0; p < planes; ++p) kernels::bitPlaneRowF(frames[N + p].ptr<uchar>(y), A, n, code.data());
+            kernels::grayDecodeRow(code.data(), n);
+            float* u = out.coord.ptr<float>(y);
+            uchar* m = out.mask.ptr<uchar>(y);
+            for (int x = 0; x < n; ++x) {
+                const int k2 = code[x];
+                const int k1 = k2 >> 1, k2p = (k2 + 1) >> 1;
+                const float ph = phase[x];
+                const int k = ph <= 0.5f * kernels::kPi ? k2p : (ph >= 1.5f * kernels::kPi ? k2p - 1 : k1);
+                u[x] = (ph / kernels::kTwoPi + k) * period;
+                m[x] = (B[x] > 10.0f && mx[x] < 255 && k >= 0 && k < periods) ? 255 : 0;
+            }
+            kernels::toShadingRow(B, 1.0f, n, out.shading.ptr<uchar>(y));
+        }
+    });
+    return out;
+}
+
+SL_REGISTER_CODEC("GrayCodePhaseShift", "4-step phase shift, 32 periods, complementary Gray code", 3,
+                  false, GrayCodePhaseShiftEncoder, GrayCodePhaseShiftDecoder);
+
+}  // namespace sl

@@ -1,0 +1,34 @@
+// Decoding of a chain of N-step phase groups on one axis, coarsest first: the first group's
+// period spans the axis (absolute phase), every following group is unwrapped temporally
+// against the coordinate of the one before it, with the consistency test of
+// kernels::unwrapRow (true period ratios, no clamping). One fused pass per image row.
+// Used by PhaseShift4, PhaseShiftNStep, PhaseShiftN and the hybrid codecs.
+#pragma once
+
+#include <vector>
+
+#include "core/codec/axis_codec.h"
+#include "core/codec/phase_kernels.h"
+
+namespace sl {
+
+struct PhaseGroup {
+    int firstFrame = 0;            // index of the group's first frame in the axis block
+    kernels::StepWeights weights;  // one entry per frame of the group
+    double period = 0;             // projector px
+};
+
+struct PhaseChainOptions {
+    int shadingGroup = -1;       // group whose amplitude B gives shading and mask (-1: last)
+    float shadingScale = 1.0f;   // shading = sat8(shadingScale · B)
+    float minAmplitude = 0.0f;   // mask: B > minAmplitude (grey levels)
+    bool maskSaturated = true;   // mask pixels where any frame of the chain reads 255
+};
+
+AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& coarseToFine,
+                          const CodecAxis& axis, const PhaseChainOptions& options);
+
+// Patterns of `phaseVector` for every step of an evenly shifted group (δ_k = 2πk/n).
+cv::Mat phaseGroupPattern(int step, int steps, double period, int length);
+
+}  // namespace sl

@@ -1,0 +1,167 @@
+// Row kernels of phase_kernels.h. Inner loops are simple element-wise loops over raw pointers
+// so that -O3 vectorises them; the hot ones are also compiled for AVX2+FMA and picked at load
+// time (target_clones), which keeps the baseline build portable.
+#include "core/codec/phase_kernels.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/core/utility.hpp>
+
+#include "core/error.h"
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define SL_KERNEL_CLONES __attribute__((target_clones("default", "arch=haswell")))
+#else
+#define SL_KERNEL_CLONES
+#endif
+
+namespace sl::kernels {
+
+StepWeights StepWeights::uniform(int n, double phi0, int sign) {
+    std::vector<double> d(n);
+    for (int k = 0; k < n; ++k) d[k] = phi0 + sign * 2.0 * CV_PI * k / n;
+    return fromShifts(d);
+}
+
+StepWeights StepWeights::fromShifts(const std::vector<double>& deltas) {
+    const int n = static_cast<int>(deltas.size());
+    if (n < 3) throw CodecError("phase-shift group needs at least 3 steps, got " + std::to_string(n));
+    cv::Mat M(n, 3, CV_64F);
+    for (int k = 0; k < n; ++k) {
+        M.at<double>(k, 0) = 1.0;
+        M.at<double>(k, 1) = std::cos(deltas[k]);
+        M.at<double>(k, 2) = std::sin(deltas[k]);
+    }
+    cv::Mat P;
+    if (cv::invert(M, P, cv::DECOMP_SVD) == 0 || cv::norm(M * P * M - M) > 1e-9)
+        throw CodecError("phase-shift group: the shifts do not determine the phase");
+    StepWeights w;
+    w.a.resize(n);
+    w.c.resize(n);
+    w.s.resize(n);
+    for (int k = 0; k < n; ++k) {
+        w.a[k] = static_cast<float>(P.at<double>(0, k));
+        w.c[k] = static_cast<float>(P.at<double>(1, k));
+        w.s[k] = static_cast<float>(P.at<double>(2, k));
+    }
+    w.ampScale = 1.0f;
+    return w;
+}
+
+SL_KERNEL_CLONES
+void accumulateRow(const uchar* const* rows, const StepWeights& w, int n, float* S, float* C,
+                   float* mean, uchar* maxOut) {
+    const int N = w.size();
+    for (int k = 0; k < N; ++k) {
+        const uchar* r = rows[k];
+        const float ck = w.c[k], sk = w.s[k], ak = w.a[k];
+        if (k == 0) {
+            if (S)
+                for (int i = 0; i < n; ++i) S[i] = sk * r[i];
+            if (C)
+                for (int i = 0; i < n; ++i) C[i] = ck * r[i];
+            if (mean)
+                for (int i = 0; i < n; ++i) mean[i] = ak * r[i];
+            if (maxOut)
+                for (int i = 0; i < n; ++i) maxOut[i] = r[i];
+        } else {
+            if (S)
+                for (int i = 0; i < n; ++i) S[i] += sk * r[i];
+            if (C)
+                for (int i = 0; i < n; ++i) C[i] += ck * r[i];
+            if (mean)
+                for (int i = 0; i < n; ++i) mean[i] += ak * r[i];
+            if (maxOut)
+                for (int i = 0; i < n; ++i) maxOut[i] = std::max(maxOut[i], r[i]);
+        }
+    }
+}
+
+SL_KERNEL_CLONES
+void phaseRow(const float* S, const float* C, float ampScale, int n, float* phase, float* amp) {
+    for (int i = 0; i < n; ++i) phase[i] = atan2p(S[i], C[i]);
+    if (amp)
+        for (int i = 0; i < n; ++i) amp[i] = ampScale * std::sqrt(S[i] * S[i] + C[i] * C[i]);
+}
+
+SL_KERNEL_CLONES
+void unwrapRow(const float* phase, const float* coarse, float period, int maxK, int n, float* out,
+               uchar* mask) {
+    const float inv2pi = 1.0f / kTwoPi, invP = 1.0f / period, fk = static_cast<float>(maxK);
+    for (int i = 0; i < n; ++i) {
+        const float f = phase[i] * inv2pi;
+        const float kr = coarse[i] * invP - f;
+        const float k = std::nearbyint(kr);
+        const float d = kr - k;
+        const bool ok = (d < 0.25f) & (d > -0.25f) & (k >= 0.0f) & (k <= fk);
+        out[i] = (f + k) * period;
+        mask[i] = ok ? mask[i] : 0;
+    }
+}
+
+void thresholdMaskRow(const float* value, float threshold, int n, uchar* mask) {
+    for (int i = 0; i < n; ++i) mask[i] = value[i] > threshold ? mask[i] : 0;
+}
+
+void saturationMaskRow(const uchar* maxSample, int n, uchar* mask) {
+    for (int i = 0; i < n; ++i) mask[i] = maxSample[i] < 255 ? mask[i] : 0;
+}
+
+void toShadingRow(const float* v, float scale, int n, uchar* out) {
+    for (int i = 0; i < n; ++i) {
+        float x = v[i] * scale + 0.5f;
+        x = x < 0 ? 0 : (x > 255 ? 255 : x);
+        out[i] = static_cast<uchar>(x);
+    }
+}
+
+SL_KERNEL_CLONES
+void bitPlaneRow(const uchar* frame, const uchar* reference, int n, uint16_t* code,
+                 uint8_t* minContrast) {
+    for (int i = 0; i < n; ++i) {
+        const int d = static_cast<int>(frame[i]) - static_cast<int>(reference[i]);
+        code[i] = static_cast<uint16_t>((code[i] << 1) | (d > 0 ? 1 : 0));
+        const int ad = d < 0 ? -d : d;
+        if (minContrast) minContrast[i] = static_cast<uint8_t>(std::min<int>(minContrast[i], ad));
+    }
+}
+
+SL_KERNEL_CLONES
+void bitPlaneRowF(const uchar* frame, const float* reference, int n, uint16_t* code) {
+    for (int i = 0; i < n; ++i)
+        code[i] = static_cast<uint16_t>((code[i] << 1) | (frame[i] > reference[i] ? 1 : 0));
+}
+
+void grayDecodeRow(uint16_t* code, int n) {
+    for (int i = 0; i < n; ++i) {
+        uint16_t g = code[i];
+        g ^= g >> 1;
+        g ^= g >> 2;
+        g ^= g >> 4;
+        g ^= g >> 8;
+        code[i] = g;
+    }
+}
+
+cv::Mat phaseRowPattern(int length, double phi0, double period) {
+    cv::Mat row(1, length, CV_8U);
+    const float pi = static_cast<float>(CV_PI);
+    const float p = static_cast<float>(period), f0 = static_cast<float>(phi0);
+    for (int i = 0; i < length; ++i) {
+        const float v = 255.0f * 0.5f * (1.0f + std::cos(2.0f * pi * static_cast<float>(i) / p - f0));
+        row.at<uchar>(0, i) = static_cast<uchar>(std::min(255.0f, std::max(0.0f, v)));
+    }
+    return row;
+}
+
+void forRows(int rows, const std::function<void(int, int)>& fn) {
+    const int stripes = std::max(1, std::min(cv::getNumThreads() * 4, rows / 16));
+    cv::parallel_for_(cv::Range(0, stripes), [&](const cv::Range& r) {
+        const int b = static_cast<int>(static_cast<long>(rows) * r.start / stripes);
+        const int e = static_cast<int>(static_cast<long>(rows) * r.end / stripes);
+        fn(b, e);
+    });
+}
+
+}  // namespace sl::kernels

@@ -1,0 +1,113 @@
+// Per-pixel building blocks shared by the phase-shift, Gray-code and hybrid codecs: N-step
+// phase from precomputed cos/sin weights, a polynomial atan2 of known accuracy, temporal
+// unwrapping with a consistency test, modulation/saturation masks and Gray-code bit planes.
+// Everything works on one image row at a time (raw pointers, no allocation, branch-free inner
+// loops the compiler vectorises), so that a codec can fuse its steps per row inside one
+// cv::parallel_for_ and never stream a full float image more than once.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace sl::kernels {
+
+constexpr float kPi = 3.14159265358979f;
+constexpr float kTwoPi = 6.28318530717959f;
+
+// atan2(y, x) mapped to [0, 2π), branch-free. Maximum error 2e-6 rad (checked in
+// tests/codecs/test_phase_kernels.cpp against std::atan2 over the full circle).
+inline float atan2p(float y, float x) {
+    const float ax = x < 0 ? -x : x;
+    const float ay = y < 0 ? -y : y;
+    const float mn = ax < ay ? ax : ay;
+    const float mx = ax < ay ? ay : ax;
+    const float z = mn / (mx + 1e-30f);
+    const float z2 = z * z;
+    // Minimax polynomial for atan on [0, 1].
+    float p = -0.0117212f;
+    p = p * z2 + 0.05265332f;
+    p = p * z2 - 0.11643287f;
+    p = p * z2 + 0.19354346f;
+    p = p * z2 - 0.33262347f;
+    p = p * z2 + 0.99997726f;
+    float r = p * z;
+    r = ay > ax ? 1.57079632679f - r : r;
+    r = x < 0 ? kPi - r : r;
+    r = y < 0 ? kTwoPi - r : r;
+    return r >= kTwoPi ? r - kTwoPi : r;
+}
+
+// Weights of one N-step group whose frame k carries I_k = A + B·cos(φ − δ_k).
+// Then S = Σ I_k sin δ_k = (N/2)·B·sin φ and C = Σ I_k cos δ_k = (N/2)·B·cos φ for evenly
+// spread shifts; for other shift sets the 3x3 least-squares inverse is folded into the weights,
+// so S and C keep that meaning.
+struct StepWeights {
+    std::vector<float> c, s, a;  // per frame: cos weight, sin weight, mean weight
+    float ampScale = 1;          // B = ampScale · hypot(S, C)
+    int size() const { return static_cast<int>(c.size()); }
+
+    // δ_k = phi0 + sign·2πk/N.
+    static StepWeights uniform(int n, double phi0 = 0.0, int sign = +1);
+    // Arbitrary shifts (at least 3 distinct ones): least-squares fit of A, B cos φ, B sin φ.
+    static StepWeights fromShifts(const std::vector<double>& deltas);
+};
+
+// One N-step group on a row: S, C and the mean A (any output may be null); `maxOut` gets the
+// per-pixel maximum sample (for saturation tests), also optional.
+void accumulateRow(const uchar* const* rows, const StepWeights& w, int n, float* S, float* C,
+                   float* mean, uchar* maxOut);
+
+// phase = atan2p(S, C) in [0, 2π); amp = B (optional).
+void phaseRow(const float* S, const float* C, float ampScale, int n, float* phase, float* amp);
+
+// Temporal unwrapping of a fine phase (period `period` px) against a coarse absolute coordinate
+// (px) of the same axis: k = round(coarse/period − φ/2π). The pixel keeps its mask only when
+// the coarse estimate lies within a quarter period of the unwrapped value (the consistency test
+// |n·φc − φf − 2πk| < π/2) and 0 ≤ k ≤ maxK. Writes the absolute coordinate in px.
+void unwrapRow(const float* phase, const float* coarse, float period, int maxK, int n, float* out,
+               uchar* mask);
+
+// mask &= (value > threshold).
+void thresholdMaskRow(const float* value, float threshold, int n, uchar* mask);
+// mask &= (maxSample < 255): a clipped sample biases the phase, so such pixels are dropped.
+void saturationMaskRow(const uchar* maxSample, int n, uchar* mask);
+// out = sat8(scale · v).
+void toShadingRow(const float* v, float scale, int n, uchar* out);
+
+// Gray-code helpers.
+inline uint32_t grayEncode(uint32_t b) { return b ^ (b >> 1); }
+inline uint32_t grayDecode(uint32_t g) {
+    g ^= g >> 1;
+    g ^= g >> 2;
+    g ^= g >> 4;
+    g ^= g >> 8;
+    g ^= g >> 16;
+    return g;
+}
+// code = (code << 1) | (frame > reference), and contrast = min(contrast, |frame − reference|).
+void bitPlaneRow(const uchar* frame, const uchar* reference, int n, uint16_t* code,
+                 uint8_t* minContrast);
+// Same with a float reference (e.g. the mean of a phase-shift group).
+void bitPlaneRowF(const uchar* frame, const float* reference, int n, uint16_t* code);
+void grayDecodeRow(uint16_t* code, int n);
+
+// The sinusoid of SLStudio's `phaseVector` (spec §1.2): v(i) = trunc8(255·½(1 + cos(2πi/p − φ0))),
+// evaluated in single precision, as a 1 x length CV_8U row.
+cv::Mat phaseRowPattern(int length, double phi0, double period);
+
+// Runs fn(rowBegin, rowEnd) over row stripes with cv::parallel_for_ (honours
+// cv::setNumThreads). Stripes are at least 16 rows to keep per-stripe buffers cheap.
+void forRows(int rows, const std::function<void(int, int)>& fn);
+
+// Per-stripe scratch: `count` float rows of `n` values each.
+struct RowScratch {
+    RowScratch(int count, int n) : buf(static_cast<size_t>(count) * n), n_(n) {}
+    float* row(int i) { return buf.data() + static_cast<size_t>(i) * n_; }
+    std::vector<float> buf;
+    int n_;
+};
+
+}  // namespace sl::kernels

@@ -1,0 +1,95 @@
+#include "core/codec/phase_shift_2p1.h"
+
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/codec/phase_chain.h"
+
+namespace sl {
+
+namespace {
+// Mean of the truncated sinusoid phaseVector(L, φ0, L) minus the flat level 128, in pattern
+// grey levels (about −1.0).
+double sinusoidMeanOffset(int length) {
+    const cv::Mat r = kernels::phaseRowPattern(length, 0.0, length);
+    return cv::mean(r)[0] - 128.0;
+}
+}  // namespace
+
+cv::Mat PhaseShift2p1Encoder::axisPattern(int k, const CodecAxis& a) const {
+    if (k == 0) return kernels::phaseRowPattern(a.length, 0.0, a.length);
+    if (k == 1) return kernels::phaseRowPattern(a.length, CV_PI / 2, a.length);
+    return cv::Mat(5, 5, CV_8U, cv::Scalar(128));
+}
+
+AxisMaps PhaseShift2p1Decoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
+    const cv::Size size = frames[0].size();
+    AxisMaps out;
+    out.coord.create(size, CV_32F);
+    out.mask.create(size, CV_8U);
+    out.shading.create(size, CV_8U);
+    const float scale = a.length / kernels::kTwoPi;
+    // Camera offset of the sinusoids = I3 + delta·gain, gain = B/127.5.
+    const float delta = static_cast<float>(sinusoidMeanOffset(a.length)) / 127.5f;
+    kernels::forRows(size.height, [&](int r0, int r1) {
+        for (int y = r0; y < r1; ++y) {
+            const uchar *p1 = frames[0].ptr<uchar>(y), *p2 = frames[1].ptr<uchar>(y),
+                        *p3 = frames[2].ptr<uchar>(y);
+            float* u = out.coord.ptr<float>(y);
+            uchar *m = out.mask.ptr<uchar>(y), *sh = out.shading.ptr<uchar>(y);
+            for (int x = 0; x < size.width; ++x) {
+                const float i3 = p3[x];
+                float c = p1[x] - i3, s = p2[x] - i3;
+                // One fixed-point step: the offset depends on the gain, i.e. on B itself.
+                const float b0 = std::sqrt(c * c + s * s);
+                const float off = delta * b0;
+                c -= off;
+                s -= off;
+                const float b = std::sqrt(c * c + s * s);
+                u[x] = kernels::atan2p(s, c) * scale;
+                const float sv = 2.0f * i3;
+                sh[x] = static_cast<uchar>(sv > 255 ? 255 : sv);
+                const bool ok = sv > 80 && sv < 254 && b > 10 && p1[x] < 255 && p2[x] < 255;
+                m[x] = ok ? 255 : 0;
+            }
+        }
+    });
+    return out;
+}
+
+DecodedMaps PhaseShift2p1Decoder::decodeWithMotion(const FrameSequence& frames,
+                                                   const cv::Mat& previousFlat,
+                                                   cv::Point2d* shiftOut) const {
+    checkFrames(frames);
+    FrameSequence f = frames;
+    int first = 0;
+    cv::Point2d total(0, 0);
+    for (size_t axis = 0; axis < codecAxes(params_).size(); ++axis) {
+        const cv::Mat& flat = frames[first + 2];
+        cv::Point2d shift(0, 0);
+        if (!previousFlat.empty() && previousFlat.size() == flat.size()) {
+            cv::Mat a32, b32;
+            previousFlat.convertTo(a32, CV_32F);
+            flat.convertTo(b32, CV_32F);
+            shift = cv::phaseCorrelate(a32, b32);
+        }
+        total = shift;
+        // Frames were taken at −2/3 and −1/3 of the way from the previous flat frame to this
+        // one; move them forward to the flat frame's time.
+        for (int k = 0; k < 2; ++k) {
+            const double t = (2 - k) / 3.0;
+            const cv::Matx23d M(1, 0, shift.x * t, 0, 1, shift.y * t);
+            cv::warpAffine(frames[first + k], f[first + k], M, flat.size(), cv::INTER_LINEAR,
+                           cv::BORDER_REPLICATE);
+        }
+        first += 3;
+    }
+    if (shiftOut) *shiftOut = total;
+    return decode(f);
+}
+
+SL_REGISTER_CODEC("PhaseShift2p1", "2+1 phase shift (two sinusoids and a flat frame)", 3, false,
+                  PhaseShift2p1Encoder, PhaseShift2p1Decoder);
+
+}  // namespace sl

@@ -1,0 +1,153 @@
+#include "core/codec/phase_shift_3_unwrap.h"
+
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/codec/phase_chain.h"
+#include "core/error.h"
+
+namespace sl {
+
+cv::Mat PhaseShift3UnwrapEncoder::axisPattern(int k, const CodecAxis& a) const {
+    return phaseGroupPattern(k, 3, double(a.length) / kPeriods, a.length);
+}
+
+void PhaseShift3UnwrapDecoder::setReference(cv::Point pixel, double coordinate, bool vertical) {
+    ref_[vertical ? 1 : 0] = Reference{pixel, coordinate};
+}
+
+namespace {
+inline float wrapPi(float d) { return d - kernels::kTwoPi * std::nearbyint(d / kernels::kTwoPi); }
+}  // namespace
+
+AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
+    const double period = double(a.length) / PhaseShift3UnwrapEncoder::kPeriods;
+    PhaseChainOptions o;
+    o.shadingScale = 3.0f;
+    o.minAmplitude = 25.0f / 3.0f;
+    // Wrapped phase, shading and modulation mask from the shared kernel (one period = one
+    // "absolute" group here; the coordinate is φ·p/2π).
+    AxisMaps m = decodePhaseChain(frames, {{0, kernels::StepWeights::uniform(3), period}}, a, o);
+    const int w = m.coord.cols, h = m.coord.rows, P = w * h;
+    cv::Mat phase = m.coord * (kernels::kTwoPi / period);  // back to radians
+    const float* ph = phase.ptr<float>();
+    const uchar* valid = m.mask.ptr<uchar>();
+
+    // Quality: largest wrapped difference to a valid 4-neighbour (radians, lower is better).
+    cv::Mat quality(h, w, CV_32F, cv::Scalar(kernels::kPi));
+    kernels::forRows(h, [&](int r0, int r1) {
+        for (int y = r0; y < r1; ++y) {
+            float* q = quality.ptr<float>(y);
+            for (int x = 0; x < w; ++x) {
+                const int i = y * w + x;
+                if (!valid[i]) continue;
+                float worst = -1;
+                auto look = [&](int j) {
+                    if (valid[j]) worst = std::max(worst, std::abs(wrapPi(ph[i] - ph[j])));
+                };
+                if (x > 0) look(i - 1);
+                if (x + 1 < w) look(i + 1);
+                if (y > 0) look(i - w);
+                if (y + 1 < h) look(i + w);
+                q[x] = worst < 0 ? kernels::kPi : worst;
+            }
+        }
+    });
+    cv::Scalar mean, sd;
+    cv::meanStdDev(quality, mean, sd, m.mask);
+    const float levels[4] = {float(mean[0]), float(mean[0] + sd[0]), float(mean[0] + 2 * sd[0]),
+                             kernels::kPi};
+    auto levelOf = [&](float q) { return q <= levels[0] ? 0 : q <= levels[1] ? 1 : q <= levels[2] ? 2 : 3; };
+
+    // Seed: best smoothed quality among valid pixels.
+    cv::Mat smooth;
+    cv::blur(quality, smooth, cv::Size(15, 15));
+    smooth.setTo(cv::Scalar(1e9), m.mask == 0);
+    cv::Point seed;
+    double best;
+    cv::minMaxLoc(smooth, &best, nullptr, &seed);
+    cv::Mat unwrapped(h, w, CV_32F, cv::Scalar(0));
+    cv::Mat state(h, w, CV_8U, cv::Scalar(0));  // 0 new, 1 unwrapped, 2 deferred
+    float* U = unwrapped.ptr<float>();
+    uchar* st = state.ptr<uchar>();
+    const float* qp = quality.ptr<float>();
+    const float maxStep = kernels::kPi / 2;
+    if (best < 1e8) {
+        std::vector<int> queue;
+        queue.reserve(P);
+        std::vector<std::pair<int, int>> deferred[4];
+        const int s = seed.y * w + seed.x;
+        U[s] = ph[s];
+        st[s] = 1;
+        queue.push_back(s);
+        for (int level = 0; level < 4; ++level) {
+            for (const auto& [j, from] : deferred[level]) {
+                if (st[j] != 2) continue;
+                U[j] = U[from] + wrapPi(ph[j] - ph[from]);
+                st[j] = 1;
+                queue.push_back(j);
+            }
+            deferred[level].clear();
+            for (size_t head = 0; head < queue.size(); ++head) {
+                const int i = queue[head];
+                const int x = i % w, y = i / w;
+                auto visit = [&](int j) {
+                    if (!valid[j] || st[j]) return;
+                    const float d = wrapPi(ph[j] - ph[i]);
+                    if (std::abs(d) > maxStep) return;
+                    const int l = levelOf(qp[j]);
+                    if (l <= level) {
+                        U[j] = U[i] + d;
+                        st[j] = 1;
+                        queue.push_back(j);
+                    } else {
+                        st[j] = 2;
+                        deferred[l].emplace_back(j, i);
+                    }
+                };
+                if (x > 0) visit(i - 1);
+                if (x + 1 < w) visit(i + 1);
+                if (y > 0) visit(i - w);
+                if (y + 1 < h) visit(i + w);
+            }
+            queue.clear();
+        }
+    }
+    // Period offset k: coordinate = (U/2π + k)·p.
+    long counts[64] = {0};
+    const int kMin = -32;
+    for (int i = 0; i < P; ++i) {
+        if (st[i] != 1) continue;
+        const int base = static_cast<int>(std::floor(U[i] / kernels::kTwoPi));
+        // U/2π + k in [0, 4) for k in [-base, 4 - base - 1]
+        for (int k = -base; k < PhaseShift3UnwrapEncoder::kPeriods - base; ++k)
+            if (k - kMin >= 0 && k - kMin < 64) ++counts[k - kMin];
+    }
+    int bestK = 0;
+    long bestCount = -1;
+    for (int i = 0; i < 64; ++i)
+        if (counts[i] > bestCount) bestCount = counts[i], bestK = i + kMin;
+    const auto& ref = ref_[a.vertical ? 1 : 0];
+    if (ref) {
+        const cv::Point p = ref->pixel;
+        if (p.x < 0 || p.y < 0 || p.x >= w || p.y >= h || st[p.y * w + p.x] != 1)
+            throw CodecError("PhaseShift3Unwrap: the reference pixel (" + std::to_string(p.x) + ", " +
+                             std::to_string(p.y) + ") is not valid after unwrapping");
+        const double f = U[p.y * w + p.x] / kernels::kTwoPi;
+        bestK = static_cast<int>(std::lround(ref->coordinate / period - f));
+    }
+    for (int i = 0; i < P; ++i) {
+        if (st[i] == 1) {
+            m.coord.ptr<float>()[i] = static_cast<float>((U[i] / kernels::kTwoPi + bestK) * period);
+        } else {
+            m.mask.ptr<uchar>()[i] = 0;
+        }
+    }
+    return m;
+}
+
+SL_REGISTER_CODEC("PhaseShift3Unwrap", "3-step phase shift, 4 periods, spatial unwrapping", 3,
+                  false, PhaseShift3UnwrapEncoder, PhaseShift3UnwrapDecoder);
+
+}  // namespace sl

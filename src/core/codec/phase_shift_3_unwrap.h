@@ -1,0 +1,58 @@
+// PhaseShift3Unwrap (spec §1.7): a 3-step phase shift with 4 periods across the axis
+// (phaseVector(L, 2πk/3, L/4)), unwrapped spatially by multilevel quality-guided flood fill
+// (Zhang, Li & Yau, "Multilevel quality-guided phase unwrapping algorithm for real-time
+// three-dimensional shape reconstruction", Appl. Opt. 46(1), 2007).
+//
+// Quality q = largest wrapped phase difference to a 4-neighbour. Levels are q <= mean, +1σ,
+// +2σ, then the rest; within a level pixels are unwrapped breadth-first from already
+// unwrapped neighbours (jump rule: the wrapped difference, i.e. a threshold of π, not the
+// original's 0.5 rad). The fill starts at the best-quality pixel (the original took the worst),
+// never crosses a neighbour pair whose wrapped difference exceeds π/2 (a depth discontinuity
+// or noise), and checks every neighbour index (the original read out of bounds). Only pixels
+// reached from the seed stay in the mask.
+//
+// Absolute offset: spatial unwrapping knows the coordinate only up to a whole period. Without
+// a reference the decoder picks the period offset that puts the most unwrapped pixels inside
+// [0, L) (ties: the smallest), which is right whenever the view's leftmost (topmost) projector
+// column lies in the first period; give a reference (a camera pixel and its known coordinate)
+// with setReference() to make it exact. The original added a fixed 6π instead.
+#pragma once
+
+#include <optional>
+
+#include "core/codec/axis_codec.h"
+
+namespace sl {
+
+class PhaseShift3UnwrapEncoder : public AxisEncoder {
+public:
+    using AxisEncoder::AxisEncoder;
+    static constexpr int kPeriods = 4;
+
+protected:
+    int axisPatternCount(const CodecAxis&) const override { return 3; }
+    cv::Mat axisPattern(int k, const CodecAxis& a) const override;
+};
+
+class PhaseShift3UnwrapDecoder : public AxisDecoder {
+public:
+    using AxisDecoder::AxisDecoder;
+
+    // The projector coordinate (px, along `vertical` ? rows : columns) seen by camera pixel
+    // `pixel`; fixes the period offset. The pixel must be valid after unwrapping.
+    void setReference(cv::Point pixel, double coordinate, bool vertical = false);
+
+protected:
+    int axisPatternCount(const CodecAxis&) const override { return 3; }
+    // shading = sat8(3B); mask 3B > 25, no saturated sample, reached by the unwrapper.
+    AxisMaps decodeAxis(const cv::Mat* frames, const CodecAxis& a) const override;
+
+private:
+    struct Reference {
+        cv::Point pixel;
+        double coordinate;
+    };
+    std::optional<Reference> ref_[2];
+};
+
+}  // namespace sl

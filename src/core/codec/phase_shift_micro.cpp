@@ -1,0 +1,123 @@
+#include "core/codec/phase_shift_micro.h"
+
+#include <cmath>
+
+#include "core/codec/phase_kernels.h"
+
+namespace sl {
+
+const double PhaseShiftMicroEncoder::kPitches[10] = {75.02, 70.00, 71.32, 72.47, 73.72,
+                                                     76.23, 77.35, 78.40, 79.22, 80.00};
+
+cv::Mat PhaseShiftMicroEncoder::axisPattern(int k, const CodecAxis& a) const {
+    if (k < 3) return kernels::phaseRowPattern(a.length, -2.0 * CV_PI * k / 3, kPitches[0]);
+    const int i = k - 2;  // 1..9
+    return kernels::phaseRowPattern(a.length, (i % 2) ? CV_PI : 0.0, kPitches[i]);
+}
+
+namespace {
+constexpr int kBins = 128;  // quantisation of θ0 for the candidate tables
+
+struct MicroTables {
+    int K = 0, Kpad = 0;
+    std::vector<float> T;     // [bin][i][k]: cos(2π(c0 + k p0)/p_i), 0 for padding
+    std::vector<float> half;  // [bin][k]: ½ Σ_i T², +inf-like for candidates beyond the axis
+};
+
+MicroTables makeTables(int L) {
+    const double* p = PhaseShiftMicroEncoder::kPitches;
+    MicroTables t;
+    t.K = static_cast<int>(std::ceil(L / p[0]));
+    t.Kpad = (t.K + 7) / 8 * 8;
+    t.T.assign(static_cast<size_t>(kBins) * 9 * t.Kpad, 0.0f);
+    t.half.assign(static_cast<size_t>(kBins) * t.Kpad, 1e6f);
+    for (int b = 0; b < kBins; ++b) {
+        const double c0 = (b + 0.5) * p[0] / kBins;
+        for (int k = 0; k < t.K; ++k) {
+            const double c = c0 + k * p[0];
+            if (c >= L + 0.5 * p[0] / kBins) continue;
+            double h = 0;
+            for (int i = 0; i < 9; ++i) {
+                const float v = static_cast<float>(std::cos(2 * CV_PI * c / p[i + 1]));
+                t.T[(static_cast<size_t>(b) * 9 + i) * t.Kpad + k] = v;
+                h += v * v;
+            }
+            t.half[static_cast<size_t>(b) * t.Kpad + k] = static_cast<float>(0.5 * h);
+        }
+    }
+    return t;
+}
+}  // namespace
+
+AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
+    const MicroTables tab = makeTables(a.length);
+    const double p0 = PhaseShiftMicroEncoder::kPitches[0];
+    const kernels::StepWeights w =
+        kernels::StepWeights::fromShifts({0.0, -2 * CV_PI / 3, -4 * CV_PI / 3});
+    const cv::Size size = frames[0].size();
+    const int n = size.width;
+    AxisMaps out;
+    out.coord.create(size, CV_32F);
+    out.mask.create(size, CV_8U);
+    out.shading.create(size, CV_8U);
+    const float binScale = kBins / kernels::kTwoPi;
+    const float sign[9] = {-1, 1, -1, 1, -1, 1, -1, 1, -1};  // frame 3+i shows -cos for odd pitch index
+    kernels::forRows(size.height, [&](int r0, int r1) {
+        kernels::RowScratch s(5, n);
+        float *S = s.row(0), *C = s.row(1), *A = s.row(2), *phase = s.row(3), *B = s.row(4);
+        std::vector<uchar> mx(n), mx2(n);
+        std::vector<float> score(tab.Kpad);
+        for (int y = r0; y < r1; ++y) {
+            const uchar* I[12];
+            for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(y);
+            kernels::accumulateRow(I, w, n, S, C, A, mx.data());
+            kernels::phaseRow(S, C, 1.0f, n, phase, B);
+            float* u = out.coord.ptr<float>(y);
+            uchar* m = out.mask.ptr<uchar>(y);
+            uchar* sh = out.shading.ptr<uchar>(y);
+            kernels::toShadingRow(B, 2.0f, n, sh);
+            for (int x = 0; x < n; ++x) {
+                uchar peak = mx[x];
+                for (int k = 3; k < 12; ++k) peak = std::max(peak, I[k][x]);
+                const float b = B[x];
+                if (!(2 * b > 20.0f) || peak == 255) {
+                    m[x] = 0;
+                    u[x] = 0;
+                    continue;
+                }
+                float v[9];
+                float vv = 0;
+                const float inv = 1.0f / b;
+                for (int i = 0; i < 9; ++i) {
+                    v[i] = sign[i] * (I[3 + i][x] - A[x]) * inv;
+                    vv += v[i] * v[i];
+                }
+                int bin = static_cast<int>(phase[x] * binScale);
+                bin = bin < 0 ? 0 : (bin >= kBins ? kBins - 1 : bin);
+                const float* T = tab.T.data() + static_cast<size_t>(bin) * 9 * tab.Kpad;
+                const float* H = tab.half.data() + static_cast<size_t>(bin) * tab.Kpad;
+                float* sc = score.data();
+                for (int k = 0; k < tab.Kpad; ++k) sc[k] = -H[k];
+                for (int i = 0; i < 9; ++i) {
+                    const float vi = v[i];
+                    const float* Ti = T + i * tab.Kpad;
+                    for (int k = 0; k < tab.Kpad; ++k) sc[k] += vi * Ti[k];
+                }
+                int best = 0;
+                for (int k = 1; k < tab.K; ++k)
+                    if (sc[k] > sc[best]) best = k;
+                // Squared distance between measurement and the best candidate, per pitch.
+                const float dist = (vv - 2.0f * sc[best]) / 9.0f;
+                const float coord = static_cast<float>((phase[x] / kernels::kTwoPi + best) * p0);
+                u[x] = coord;
+                m[x] = (dist < 0.1f && coord < a.length) ? 255 : 0;
+            }
+        }
+    });
+    return out;
+}
+
+SL_REGISTER_CODEC("PhaseShiftMicro", "micro phase shifting, 10 pitches around 75 px (12 patterns)", 3,
+                  false, PhaseShiftMicroEncoder, PhaseShiftMicroDecoder);
+
+}  // namespace sl
