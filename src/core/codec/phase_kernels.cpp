@@ -10,11 +10,6 @@
 
 #include "core/error.h"
 
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define SL_KERNEL_CLONES __attribute__((target_clones("default", "arch=haswell")))
-#else
-#define SL_KERNEL_CLONES
-#endif
 
 namespace sl::kernels {
 
@@ -92,7 +87,7 @@ void unwrapRow(const float* phase, const float* coarse, float period, int maxK, 
     for (int i = 0; i < n; ++i) {
         const float f = phase[i] * inv2pi;
         const float kr = coarse[i] * invP - f;
-        const float k = std::nearbyint(kr);
+        const float k = roundNearest(kr);
         const float d = kr - k;
         const bool ok = (d < 0.25f) & (d > -0.25f) & (k >= 0.0f) & (k <= fk);
         out[i] = (f + k) * period;

@@ -12,6 +12,13 @@
 
 #include <opencv2/core.hpp>
 
+// Hot row functions are compiled twice (AVX2 and baseline x86-64) and picked at load time.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define SL_KERNEL_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define SL_KERNEL_CLONES
+#endif
+
 namespace sl::kernels {
 
 constexpr float kPi = 3.14159265358979f;
@@ -38,6 +45,12 @@ inline float atan2p(float y, float x) {
     r = x < 0 ? kPi - r : r;
     r = y < 0 ? kTwoPi - r : r;
     return r >= kTwoPi ? r - kTwoPi : r;
+}
+
+// Round to nearest (halves away from zero) with plain SSE2 conversions, so loops using it
+// vectorise without SSE4.1; |x| < 2^31.
+inline float roundNearest(float x) {
+    return static_cast<float>(static_cast<int>(x + (x >= 0 ? 0.5f : -0.5f)));
 }
 
 // Weights of one N-step group whose frame k carries I_k = A + B·cos(φ − δ_k).

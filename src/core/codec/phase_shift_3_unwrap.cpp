@@ -18,7 +18,7 @@ void PhaseShift3UnwrapDecoder::setReference(cv::Point pixel, double coordinate, 
 }
 
 namespace {
-inline float wrapPi(float d) { return d - kernels::kTwoPi * std::nearbyint(d / kernels::kTwoPi); }
+inline float wrapPi(float d) { return d - kernels::kTwoPi * kernels::roundNearest(d / kernels::kTwoPi); }
 }  // namespace
 
 AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {

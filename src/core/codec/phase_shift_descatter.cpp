@@ -93,7 +93,7 @@ AxisMaps PhaseShiftDescatterDecoder::decodeAxis(const cv::Mat* frames, const Cod
                         else if (d < second) second = d;
                     }
                 const float frac = bestA / kernels::kTwoPi;
-                const float k = std::nearbyint(f.cue / p - frac);
+                const float k = kernels::roundNearest(f.cue / p - frac);
                 u[x] = (frac + k) * p;
                 const bool ok = f.ok && std::sin(alpha) > 0.15f && best < 0.6f && second > best + 0.25f &&
                                 k >= 0 && k < E::kPeriods && std::abs(f.x) < 1.2f;
@@ -128,8 +128,8 @@ DecodedMaps PhaseShiftDescatterDecoder::decode(const FrameSequence& frames) cons
                 const Fine h = measure(Ih, x, float(W)), v = measure(Iv, x, float(H));
                 const double c0 = h.cue, r0c = v.cue;
                 const double fh = h.psi / (2 * CV_PI), fv = v.psi / (2 * CV_PI);
-                const double kh = std::nearbyint(c0 * a11 + r0c * a12 - fh);
-                const double kv = std::nearbyint(r0c * a22 + c0 * a21 - fv);
+                const double kh = std::round(c0 * a11 + r0c * a12 - fh);
+                const double kv = std::round(r0c * a22 + c0 * a21 - fv);
                 const double nh = fh + kh, nv = fv + kv;
                 const double c = (nh * a22 - a12 * nv) / det, r = (a11 * nv - a21 * nh) / det;
                 up[x] = static_cast<float>(c);
