@@ -59,6 +59,19 @@ TEST(PhaseTools, FastAtan2IsAccurateOverTheCircle) {
     EXPECT_LT(worst, 2e-5);
 }
 
+TEST(PhaseTools, CoarseAtan2IsGoodEnoughToSelectAPeriod) {
+    double worst = 0;
+    for (int i = 0; i < 100000; ++i) {
+        const double a = 2 * M_PI * i / 100000.0;
+        const float y = static_cast<float>(std::sin(a)), x = static_cast<float>(std::cos(a));
+        double ref = std::atan2(static_cast<double>(y), static_cast<double>(x));
+        if (ref < 0) ref += 2 * M_PI;
+        double d = std::fabs(pstools::atan2pCoarse(y, x) - ref);
+        worst = std::max(worst, std::min(d, 2 * M_PI - d));
+    }
+    EXPECT_LT(worst, 5e-3);
+}
+
 TEST(PhaseTools, PhaseVectorMatchesSpecDefinition) {
     const float period = 1824.f / 16.f;
     const cv::Mat v = pstools::phaseVector(1824, 2.f * pstools::kPi / 3.f, period);

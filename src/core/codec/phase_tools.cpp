@@ -30,7 +30,7 @@ void phaseCue3Row(const uchar* __restrict f0, const uchar* __restrict f1,
         const float phiF = atan2p(b, a);
         const float mag = std::sqrt(a * a + b * b);  // = 3B
         const float j0 = c0[x], j1 = c1[x], j2 = c2[x];
-        const float phiC = atan2p(kSqrt3 * (j1 - j2), 2.f * j0 - j1 - j2);
+        const float phiC = atan2pCoarse(kSqrt3 * (j1 - j2), 2.f * j0 - j1 - j2);
         // Period index estimate, rounded; +periods keeps the truncation argument positive.
         const float est = (periods * phiC - phiF) * invTwoPi;
         const int pRound = static_cast<int>(est + 0.5f + periods) - static_cast<int>(periods);

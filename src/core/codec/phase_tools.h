@@ -40,6 +40,20 @@ inline float atan2p(float y, float x) {
     return r >= kTwoPi ? r - kTwoPi : r;
 }
 
+// A cheaper atan2 mapped to [0, 2*pi) for cue phases that only select a period: max abs error
+// < 5e-3 rad (tested), i.e. < 0.08 rad after multiplication by 16 periods.
+inline float atan2pCoarse(float y, float x) {
+    const float ax = std::fabs(x), ay = std::fabs(y);
+    const float mx = ax > ay ? ax : ay;
+    const float mn = ax > ay ? ay : ax;
+    const float t = mn / (mx + 1e-30f);
+    float r = t * (0.78539816f + 0.2733f * (1.f - t));
+    r = ay > ax ? 1.57079632679f - r : r;
+    r = x < 0.f ? kPi - r : r;
+    r = y < 0.f ? kTwoPi - r : r;
+    return r >= kTwoPi ? r - kTwoPi : r;
+}
+
 // Parameters of a 3-step fine phase + 3-step single-period cue decode (PhaseShift2x3 family).
 struct PhaseCue3Params {
     int periods = 16;          // fine periods across the extent
