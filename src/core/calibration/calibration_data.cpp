@@ -178,6 +178,7 @@ void CalibrationData::save(const std::string& path) const {
         fs << "screenResX" << screenResX;
         fs << "screenResY" << screenResY;
         if (!calibrationDate.empty()) fs << "calibrationDate" << calibrationDate;
+        for (const auto& [key, value] : extraKeys) fs << key << value;
         fs.release();
     });
 }

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -21,6 +23,9 @@ struct CalibrationData {
 
     // Optional extras (written when set, ignored by the original).
     std::string calibrationDate;
+    // Further optional keys written after the standard ones, e.g. the calibrator's standard
+    // deviations (name -> matrix); not read back.
+    std::vector<std::pair<std::string, cv::Mat>> extraKeys;
 
     cv::Size frameSize() const { return {frameWidth, frameHeight}; }
     cv::Size screenSize() const { return {screenResX, screenResY}; }

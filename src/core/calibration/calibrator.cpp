@@ -495,6 +495,11 @@ CalibrationResult Calibrator::calibrate(const CalibrationProgress& progress) {
     if (progress) progress(0.97, "standard deviations");
     stereoStdDev(used, d, cam.rvecs, cam.tvecs, stereoRms, res.rotationStdDev, res.translationStdDev);
 
+    auto column = [](const std::vector<double>& x) { return cv::Mat(x, true); };
+    d.extraKeys = {{"cam_std", column(cam.std)},
+                   {"proj_std", column(proj.std)},
+                   {"Rp_rvec_std", cv::Mat(res.rotationStdDev, true)},
+                   {"Tp_std", cv::Mat(res.translationStdDev, true)}};
     for (const auto& v : views_)
         if (v.detection.swapped) res.notes.push_back("view '" + v.name + "': " + v.detection.message);
     res.views = views_;

@@ -183,8 +183,9 @@ bool detectCheckerboard(const cv::Mat& img, const TargetSpec& spec, int rows, in
         ok = findCorners(half, ps, spec.sectorDetector, corners);
         if (ok)
             for (auto& p : corners) p = p * 2.f + cv::Point2f(0.5f, 0.5f);
+    } else {
+        ok = findCorners(img, ps, spec.sectorDetector, corners);
     }
-    if (!ok) ok = findCorners(img, ps, spec.sectorDetector, corners);
     if (!ok) return false;
     double minDist = 1e9;
     for (int r = 0; r < rows; ++r)
@@ -301,10 +302,15 @@ Lattice growLattice(const std::vector<cv::Point2f>& c, int seed) {
     return best;
 }
 
-bool detectPartialCircles(const std::vector<cv::KeyPoint>& kps, const TargetSpec& spec,
-                          TargetDetection& d) {
+bool detectPartialCircles(const std::vector<cv::KeyPoint>& kps, cv::Size imageSize,
+                          const TargetSpec& spec, TargetDetection& d) {
+    // Circles cut by the image border have biased centres: drop those closer than r + 3 px.
     std::vector<cv::Point2f> c;
-    for (const auto& k : kps) c.push_back(k.pt);
+    for (const auto& k : kps) {
+        const float m = 0.5f * k.size + 3.f;
+        if (k.pt.x >= m && k.pt.y >= m && k.pt.x < imageSize.width - m && k.pt.y < imageSize.height - m)
+            c.push_back(k.pt);
+    }
     if (int(c.size()) < spec.minPartialPoints) return false;
     Lattice best;
     for (int s = 0; s < int(c.size()); ++s) {
@@ -441,13 +447,8 @@ TargetDetection detectTarget(const cv::Mat& shadingIn, const TargetSpec& spec) {
             fillFullGrid(d, spec, pts, R, C, true);
             return d;
         }
-        if (R != C && detectCheckerboard(img, spec, C, R, pts)) {
-            fillFullGrid(d, spec, pts, C, R, true);
-            d.swapped = true;
-            d.message = "board found only as " + std::to_string(C) + "x" + std::to_string(R) +
-                        " (rows and cols exchanged relative to the given " + given.str() + ")";
-            return d;
-        }
+        // No retry with rows and cols exchanged: the detectors find a board in any rotation,
+        // so a 9x13 board is also a 13x9 board turned by 90° and the ordering rule handles it.
         d.message = "no " + given.str() + " checkerboard found in the shading image";
         return d;
     }
@@ -465,7 +466,7 @@ TargetDetection detectTarget(const cv::Mat& shadingIn, const TargetSpec& spec) {
                     " (rows and cols exchanged relative to the given " + given.str() + ")";
         return d;
     }
-    if (spec.allowPartial && detectPartialCircles(blobs, spec, d)) return d;
+    if (spec.allowPartial && detectPartialCircles(blobs, img.size(), spec, d)) return d;
     d.message = "no " + given.str() + " " + toString(spec.type) + " grid found (" +
                 std::to_string(blobs.size()) + " blobs)";
     return d;

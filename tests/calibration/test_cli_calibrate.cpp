@@ -1,0 +1,49 @@
+// `slstudio-cli calibrate` end to end on the shipped sequences (folder of calseqN folders).
+#include <gtest/gtest.h>
+
+#include "core/calibration/calibration_data.h"
+#include "support/test_support.h"
+
+namespace sl {
+namespace {
+
+TEST(CliCalibrate, CalibratesShippedSequences) {
+    SL_REQUIRE_EXAMPLE_DATA();
+    const std::string dir = test::makeTempDir("cli-calibrate");
+    const std::string cmd = test::cliPath() + " calibrate --frames " +
+                            test::examplePath("calibration") +
+                            " --target checkerboard --rows 9 --cols 13 --size 10 --screen 1824x1140"
+                            " --out " + dir + "/calibration.xml --export " + dir + "/c.slcalib " +
+                            dir + "/c.m --residuals " + dir + "/res";
+    std::string out;
+    ASSERT_EQ(test::runCommand(cmd, &out), 0) << out;
+    EXPECT_NE(out.find("Views: 6 given, 6 used"), std::string::npos) << out;
+    EXPECT_NE(out.find("calseq6"), std::string::npos);
+    const CalibrationData c = CalibrationData::load(dir + "/calibration.xml");
+    const CalibrationData s = CalibrationData::load(test::examplePath("calibration/calibration.xml"));
+    EXPECT_NEAR(c.Kc(0, 0) / s.Kc(0, 0), 1.0, 0.015);
+    EXPECT_LE(c.cam_error, 0.35);
+    std::string ignored;
+    EXPECT_EQ(test::runCommand("test -s " + dir + "/res/calib-residuals-calseq1.png", &ignored), 0);
+    EXPECT_EQ(test::runCommand("test -s " + dir + "/c.slcalib", &ignored), 0);
+}
+
+TEST(CliCalibrate, UsageErrorsAndTooFewViews) {
+    std::string out;
+    EXPECT_EQ(test::runCommand(test::cliPath() + " calibrate --frames x --rows 9 --cols 13 --size 10 --out y.xml", &out), 2)
+        << out;
+    EXPECT_NE(out.find("--screen"), std::string::npos) << out;
+    EXPECT_EQ(test::runCommand(test::cliPath() + " calibrate --frames x --rows 9 --cols 13 --size 10 "
+                               "--screen 1824x1140 --target hexagons --out y.xml", &out), 2);
+    EXPECT_NE(out.find("hexagons"), std::string::npos) << out;
+    // A folder that does not exist: the view is reported, and with no usable view it fails.
+    const std::string dir = test::makeTempDir("cli-calibrate-bad");
+    EXPECT_EQ(test::runCommand(test::cliPath() + " calibrate --frames " + dir + "/missing --rows 9 "
+                               "--cols 13 --size 10 --screen 1824x1140 --out " + dir + "/c.xml", &out), 1)
+        << out;
+    EXPECT_NE(out.find("missing"), std::string::npos) << out;
+    EXPECT_NE(out.find("at least 3 usable views"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace sl
