@@ -7,36 +7,11 @@
 #include <map>
 
 #include "codec_test_util.h"
+#include "codec_tolerances.h"
 #include "core/codec/codec.h"
 
 namespace sl::test {
 namespace {
-
-struct Tolerance {
-    double rms;     // projector px
-    double maxAbs;  // projector px
-    double singleAxisCompleteness = 1.0;  // fraction of valid pixels required (1 = all)
-};
-
-// Codecs owned by this test file (the core's codecs have their own round-trip tests).
-const std::map<std::string, Tolerance>& tolerances() {
-    static const std::map<std::string, Tolerance> t = {
-        {"PhaseShift4", {0.35, 1.2}},          // one period, quantisation-limited
-        {"PhaseShiftNStep", {0.05, 0.15}},
-        {"FastRatio", {2.2, 6.0}},             // 8-bit ramp: one level = 3.6 px
-        {"PhaseShift3FastWrap", {0.5, 1.5}},   // one period
-        {"PhaseShift2p1", {0.6, 2.0}},         // one period, two samples
-        {"PhaseShift3Unwrap", {0.12, 0.4}},    // 4 periods: quantisation-limited
-        {"PhaseShiftModulated", {0.05, 0.2}},
-        {"PhaseShiftMicro", {0.05, 0.2}},
-        {"GrayCodeInverse", {0.15, 0.55}},    // sub-pixel edges; run ends keep the integer code
-        {"GrayCodePhaseShift", {0.05, 0.15}},
-        {"PhaseShiftHeterodyne", {0.05, 0.15}},
-        {"PhaseShiftN", {0.05, 0.15}},
-        {"PhaseShiftDescatter", {0.1, 0.5, 0.75}},  // single axis masks ambiguous pixels
-    };
-    return t;
-}
 
 class RoundTrip : public ::testing::TestWithParam<std::tuple<std::string, CodecDir>> {};
 

@@ -50,7 +50,9 @@ AxisMaps PhaseShift2p1Decoder::decodeAxis(const cv::Mat* frames, const CodecAxis
                 u[x] = kernels::atan2p(s, c) * scale;
                 const float sv = 2.0f * i3;
                 sh[x] = static_cast<uchar>(sv > 255 ? 255 : sv);
-                const bool ok = sv > 80 && sv < 254 && b > 10 && p1[x] < 255 && p2[x] < 255;
+                // The original required 80 < 2·I3 < 254, which masks everything under ambient light;
+                // the intent is "not dark, not clipped": the sinusoid's peak I3 + B stays below 255.
+                const bool ok = b > 10 && i3 + b < 254 && p1[x] < 255 && p2[x] < 255;
                 m[x] = ok ? 255 : 0;
             }
         }

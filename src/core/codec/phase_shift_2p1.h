@@ -33,7 +33,8 @@ public:
 
 protected:
     int axisPatternCount(const CodecAxis&) const override { return 3; }
-    // shading = sat8(2·I3); mask: 80 < shading < 254, modulation B > 10, no saturated sample.
+    // shading = sat8(2·I3); mask: modulation B > 10, peak I3 + B < 254, no saturated sample
+    // (the original's 80 < 2·I3 < 254 masked every pixel under ambient light).
     AxisMaps decodeAxis(const cv::Mat* frames, const CodecAxis& a) const override;
 };
 

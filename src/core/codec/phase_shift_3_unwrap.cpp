@@ -67,12 +67,29 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     cv::Point seed;
     double best;
     cv::minMaxLoc(smooth, &best, nullptr, &seed);
+    const auto& ref = ref_[a.vertical ? 1 : 0];
+    // With a reference, the fill starts there, so its whole region is absolute.
+    // A masked reference pixel is replaced by the nearest valid one within 5 px (the period
+    // choice below tolerates the small coordinate change).
+    cv::Point refSeed(-1, -1);
+    if (ref) {
+        int bestD = 1 << 30;
+        for (int dy = -5; dy <= 5; ++dy)
+            for (int dx = -5; dx <= 5; ++dx) {
+                const cv::Point q = ref->pixel + cv::Point(dx, dy);
+                if (!q.inside(cv::Rect(0, 0, w, h)) || !valid[q.y * w + q.x]) continue;
+                if (dx * dx + dy * dy < bestD) bestD = dx * dx + dy * dy, refSeed = q;
+            }
+        if (refSeed.x >= 0) seed = refSeed, best = 0;
+    }
     cv::Mat unwrapped(h, w, CV_32F, cv::Scalar(0));
     cv::Mat state(h, w, CV_8U, cv::Scalar(0));  // 0 new, 1 unwrapped, 2 deferred
     float* U = unwrapped.ptr<float>();
     uchar* st = state.ptr<uchar>();
     const float* qp = quality.ptr<float>();
-    const float maxStep = kernels::kPi / 2;
+    // A mixed pixel on a depth edge sits halfway between the two phases; π/4 per step keeps the
+    // fill from crossing an edge in two half steps (smooth surfaces change far less per pixel).
+    const float maxStep = kernels::kPi / 4;
     if (best < 1e8) {
         std::vector<int> queue;
         queue.reserve(P);
@@ -128,12 +145,11 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     long bestCount = -1;
     for (int i = 0; i < 64; ++i)
         if (counts[i] > bestCount) bestCount = counts[i], bestK = i + kMin;
-    const auto& ref = ref_[a.vertical ? 1 : 0];
     if (ref) {
-        const cv::Point p = ref->pixel;
-        if (p.x < 0 || p.y < 0 || p.x >= w || p.y >= h || st[p.y * w + p.x] != 1)
-            throw CodecError("PhaseShift3Unwrap: the reference pixel (" + std::to_string(p.x) + ", " +
-                             std::to_string(p.y) + ") is not valid after unwrapping");
+        const cv::Point p = refSeed;
+        if (p.x < 0 || st[p.y * w + p.x] != 1)
+            throw CodecError("PhaseShift3Unwrap: the reference pixel (" + std::to_string(ref->pixel.x) + ", " +
+                             std::to_string(ref->pixel.y) + ") has no valid pixel within 5 px");
         const double f = U[p.y * w + p.x] / kernels::kTwoPi;
         bestK = static_cast<int>(std::lround(ref->coordinate / period - f));
     }

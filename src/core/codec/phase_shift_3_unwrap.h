@@ -7,7 +7,7 @@
 // +2σ, then the rest; within a level pixels are unwrapped breadth-first from already
 // unwrapped neighbours (jump rule: the wrapped difference, i.e. a threshold of π, not the
 // original's 0.5 rad). The fill starts at the best-quality pixel (the original took the worst),
-// never crosses a neighbour pair whose wrapped difference exceeds π/2 (a depth discontinuity
+// never crosses a neighbour pair whose wrapped difference exceeds π/4 (a depth discontinuity
 // or noise), and checks every neighbour index (the original read out of bounds). Only pixels
 // reached from the seed stay in the mask.
 //
@@ -15,7 +15,8 @@
 // a reference the decoder picks the period offset that puts the most unwrapped pixels inside
 // [0, L) (ties: the smallest), which is right whenever the view's leftmost (topmost) projector
 // column lies in the first period; give a reference (a camera pixel and its known coordinate)
-// with setReference() to make it exact. The original added a fixed 6π instead.
+// with setReference() to make it exact (the fill then starts at the reference pixel, so every
+// pixel connected to it is absolute). The original added a fixed 6π instead.
 #pragma once
 
 #include <optional>

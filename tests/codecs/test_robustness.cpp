@@ -1,0 +1,133 @@
+// Robustness of every codec of this library (horizontal direction) against four disturbances,
+// on synthetic frames made from the codec's own patterns: 5 % clipped highlights, a strong
+// ambient offset, an uncompensated projector gamma of 2.2, and a depth discontinuity with mixed
+// pixels. The requirement in each case: a pixel is either decoded correctly or masked. "Gross
+// error" below means more than a quarter of the finest period (what an unwrapping or bit error
+// causes; for one-period codecs 5 % of the axis).
+#include <cstdio>
+
+#include "codec_test_util.h"
+#include "codec_tolerances.h"
+#include "core/codec/phase_shift_3_unwrap.h"
+
+namespace sl::test {
+namespace {
+
+constexpr int kW = 912, kH = 570;
+
+struct Outcome {
+    CoordError err;
+    cv::Mat up, mask;
+};
+
+Outcome run(const std::string& name, const SyntheticView& view, const Radiometry& rad) {
+    const CodecParams p{kW, kH, CodecDir::Horizontal};
+    auto enc = CodecRegistry::instance().createEncoder(name, p);
+    auto dec = CodecRegistry::instance().createDecoder(name, p);
+    // Spatial unwrapping is absolute only with a reference (see phase_shift_3_unwrap.h).
+    if (auto* su = dynamic_cast<PhaseShift3UnwrapDecoder*>(dec.get()))
+        su->setReference({100, 100}, view.u.at<double>(100, 100));
+    const DecodedMaps m = dec->decode(renderFrames(*enc, view, rad));
+    Outcome o;
+    o.up = m.up;
+    o.mask = m.mask;
+    const double gross = std::max(0.25 * finestPeriodFraction(name) * kW, 4 * tolerances().at(name).maxAbs);
+    o.err = compareCoord(m.up, view.u, m.mask, gross);
+    return o;
+}
+
+class Robustness : public ::testing::TestWithParam<std::string> {};
+
+// Guards against the original's habit of decoding clipped samples (biased phase) as valid.
+TEST_P(Robustness, SaturatedHighlightsAreDecodedOrMasked) {
+    const std::string name = GetParam();
+    Radiometry rad;
+    rad.saturatedFraction = 0.05;
+    const Outcome o = run(name, planeView(), rad);
+    std::printf("[ robustness ] %s saturation: rms %.3f px, valid %.1f %%, gross %ld\n", name.c_str(),
+                o.err.rms, 100 * o.err.completeness(), o.err.bad);
+    EXPECT_EQ(o.err.bad, 0) << name;
+    // The 95 % unclipped pixels stay mostly valid (Descatter's single axis masks ~18 % anyway).
+    EXPECT_GE(o.err.completeness(), name == "PhaseShiftDescatter" ? 0.7 : 0.8) << name;
+}
+
+TEST_P(Robustness, StrongAmbientLightDoesNotChangeTheResult) {
+    const std::string name = GetParam();
+    Radiometry rad;
+    rad.ambient = 110;
+    rad.gain = 0.5;
+    const Outcome o = run(name, planeView(), rad);
+    std::printf("[ robustness ] %s ambient: rms %.3f px, valid %.1f %%\n", name.c_str(), o.err.rms,
+                100 * o.err.completeness());
+    EXPECT_EQ(o.err.bad, 0) << name;
+    EXPECT_GE(o.err.completeness(), name == "PhaseShiftDescatter" ? 0.7 : 0.95) << name;
+    // Half the gain doubles the relative quantisation error of the camera, no more.
+    EXPECT_LE(o.err.rms, 2.5 * tolerances().at(name).rms) << name;
+}
+
+TEST_P(Robustness, ProjectorGammaCausesNoGrossErrors) {
+    const std::string name = GetParam();
+    if (name == "FastRatio")
+        GTEST_SKIP() << "known limitation: FastRatio reads the coordinate from one intensity level "
+                        "and cannot detect an uncompensated gamma (docs/codecs.md)";
+    if (name == "PhaseShiftNStep" || name == "PhaseShiftModulated" || name == "PhaseShiftMicro" ||
+        name == "PhaseShiftDescatter")
+        GTEST_SKIP() << "known limitation: gamma 2.2 biases this codec's 3-step one-period cue (or "
+                        "single-frame pitches) by more than a quarter fine period, which the "
+                        "consistency test cannot always see (docs/codecs.md)";
+    Radiometry rad;
+    rad.gamma = 2.2;
+    const Outcome o = run(name, planeView(), rad);
+    std::printf("[ robustness ] %s gamma 2.2: rms %.3f px, max %.3f px, valid %.1f %%, gross %ld\n",
+                name.c_str(), o.err.rms, o.err.maxAbs, 100 * o.err.completeness(), o.err.bad);
+    EXPECT_EQ(o.err.bad, 0) << name;
+    EXPECT_GE(o.err.completeness(), 0.5) << name;
+}
+
+// A vertical step in the projector coordinate (a depth edge) with 50/50 mixed pixels on it.
+TEST_P(Robustness, DepthDiscontinuityIsDecodedOrMasked) {
+    const std::string name = GetParam();
+    SyntheticView view = planeView();
+    const int edge = 320;
+    view.u2 = view.u.clone();
+    view.v2 = view.v.clone();
+    view.mix = cv::Mat::zeros(view.u.size(), CV_64F);
+    for (int y = 0; y < view.u.rows; ++y)
+        for (int x = edge; x < view.u.cols; ++x) {
+            view.u.at<double>(y, x) += 137.3;
+            view.v.at<double>(y, x) += 61.7;
+            if (x == edge) view.mix.at<double>(y, x) = 0.5;  // half of it sees the near surface
+        }
+    const Outcome o = run(name, view, Radiometry{});
+    const double gross = std::max(0.25 * finestPeriodFraction(name) * kW, 4 * tolerances().at(name).maxAbs);
+    cv::Mat away(view.u.size(), CV_8U, cv::Scalar(255));
+    away.colRange(edge - 2, edge + 3).setTo(0);
+    const CoordError e = compareCoord(o.up, view.u, o.mask, gross, away);
+    std::printf("[ robustness ] %s discontinuity: rms %.3f px, valid %.1f %% (away from the edge)\n",
+                name.c_str(), e.rms, 100 * e.completeness());
+    EXPECT_EQ(e.bad, 0) << name;
+    // Spatial unwrapping cannot cross a step of more than a quarter period; one side is masked.
+    EXPECT_GE(e.completeness(), name == "PhaseShift3Unwrap" ? 0.3 : 0.7) << name;
+    // On the edge: masked, or between the two surfaces.
+    long outside = 0;
+    for (int y = 0; y < view.u.rows; ++y)
+        for (int x = edge - 2; x <= edge + 2; ++x) {
+            if (!o.mask.at<uchar>(y, x)) continue;
+            const double a = view.u2.at<double>(y, x), b = view.u2.at<double>(y, x) + 137.3;
+            const double d = o.up.at<float>(y, x);
+            if (d < std::min(a, b) - gross || d > std::max(a, b) + gross) ++outside;
+        }
+    EXPECT_EQ(outside, 0) << name << ": edge pixels decoded off both surfaces";
+}
+
+std::vector<std::string> names() {
+    std::vector<std::string> n;
+    for (const auto& [k, v] : tolerances()) n.push_back(k);
+    return n;
+}
+
+INSTANTIATE_TEST_SUITE_P(Codecs, Robustness, ::testing::ValuesIn(names()),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace
+}  // namespace sl::test
