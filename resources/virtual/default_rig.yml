@@ -8,7 +8,7 @@ camera:
    exposure_ms: 16.666
    gain_db: 0.
    # DN per ms for a white (albedo 1) surface under full projector white at the falloff reference distance
-   responsivity: 17.
+   responsivity: 12.5
    electrons_per_dn: 40.
    read_noise_dn: 0.7
    black_level_dn: 3.

@@ -224,6 +224,10 @@ TEST(SimFiles, GroundTruthRoundTrip) {
     cv::patchNaNs(a, -1);
     cv::patchNaNs(b, -1);
     EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0);
+    cv::Mat xa = back.xyz.clone(), xb = gt.xyz.clone();
+    cv::patchNaNs(xa, -1);
+    cv::patchNaNs(xb, -1);
+    EXPECT_EQ(cv::norm(xa, xb, cv::NORM_INF), 0);  // exact: float TIFF must be lossless
     a = back.up.clone();
     b = gt.up.clone();
     cv::patchNaNs(a, -1);

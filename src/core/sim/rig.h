@@ -27,7 +27,7 @@ public:
 struct CameraRadiometry {
     double exposureMs = 16.666;     // shutter time
     double gainDb = 0.0;            // analogue gain, 20*log10
-    double responsivity = 17.0;     // DN per ms for albedo 1 under full projector white, 0 dB
+    double responsivity = 12.5;     // DN per ms for albedo 1 under full projector white, 0 dB
     double electronsPerDn = 40.0;   // conversion gain at 0 dB (sets the shot noise)
     double readNoiseDn = 0.7;       // read noise standard deviation, DN
     double blackLevelDn = 3.0;      // sensor offset, DN

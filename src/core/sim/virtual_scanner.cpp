@@ -84,8 +84,11 @@ void GroundTruth::save(const std::string& dir) const {
         const fs::path tmp = fs::path(dir) / (".tmp_" + name);
         bool ok = false;
         try {
-            ok = cv::imwrite(tmp.string(), m);
-        } catch (const cv::Exception& e) {
+            // Uncompressed: OpenCV stores 3-channel float TIFF as lossy LogLuv otherwise.
+            const bool tiff = final.extension() == ".tiff";
+            ok = tiff ? cv::imwrite(tmp.string(), m, {cv::IMWRITE_TIFF_COMPRESSION, 1})
+                      : cv::imwrite(tmp.string(), m);
+        } catch (const cv::Exception&) {
             ok = false;
         }
         if (!ok) {

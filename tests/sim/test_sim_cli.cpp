@@ -1,0 +1,125 @@
+// `slstudio-cli simulate` and `evaluate`: outputs, figures against a perfect cloud, exit codes.
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "core/io/point_cloud_io.h"
+#include "core/sim/virtual_scanner.h"
+#include "support/test_support.h"
+
+namespace fs = std::filesystem;
+using namespace sl;
+
+namespace {
+std::string cli() { return test::cliPath(); }
+
+double valueOf(const std::string& report, const std::string& key) {
+    const auto p = report.find(key + ": ");
+    if (p == std::string::npos) return -1;
+    return std::stod(report.substr(p + key.size() + 2));
+}
+
+// A small scene file: a plane and a ball (fast to precompute).
+std::string writeScene(const std::string& dir) {
+    const std::string path = dir + "/scene.yml";
+    std::ofstream(path) << "%YAML:1.0\n---\nsurfaces:\n"
+                           "   - { type: plane, position: [0, 0, 600], normal: [0, 0.1, -1] }\n"
+                           "   - { type: sphere, position: [20, 0, 480], radius: 50 }\n";
+    return path;
+}
+}  // namespace
+
+TEST(SimCli, SimulateWritesFramesCalibrationAndTruth) {
+    const std::string dir = test::makeTempDir("simcli");
+    const std::string out = dir + "/out";
+    std::string log;
+    ASSERT_EQ(test::runCommand(cli() + " simulate --scene " + writeScene(dir) +
+                                   " --codec GrayCode --dir v --noise off --seed 5 --out " + out,
+                               &log),
+              0)
+        << log;
+    for (const char* f : {"frameSeq_00.bmp", "frameSeq_07.bmp", "calibration.xml", "rig.yml",
+                          "xyz.tiff", "depth.tiff", "up.tiff", "vp.tiff", "mask.png", "shadow.png"})
+        EXPECT_TRUE(fs::exists(fs::path(out) / f)) << f;
+    EXPECT_FALSE(fs::exists(fs::path(out) / "frameSeq_08.bmp"));  // GrayCode v: 8 frames
+    const sim::VirtualRig rig = sim::VirtualRig::load(out);
+    EXPECT_FALSE(rig.radiometry.noise);
+    EXPECT_EQ(rig.radiometry.seed, 5u);
+    const sim::GroundTruth gt = sim::GroundTruth::load(out);
+    EXPECT_EQ(gt.depth.size(), rig.cameraSize());
+    EXPECT_GT(gt.countValid(), 100000);
+}
+
+TEST(SimCli, EvaluateReportsZeroErrorForTheTruthItself) {
+    const std::string dir = test::makeTempDir("evalcli");
+    const std::string out = dir + "/out";
+    ASSERT_EQ(test::runCommand(cli() + " simulate --noise off --scene " + writeScene(dir) +
+                               " --out " + out),
+              0);
+    const sim::GroundTruth gt = sim::GroundTruth::load(out);
+    PointCloud perfect;
+    perfect.xyz = gt.xyz.clone();
+    perfect.xyz.setTo(cv::Scalar::all(std::numeric_limits<float>::quiet_NaN()), gt.mask == 0);
+    perfect.shading = cv::Mat(gt.mask.size(), CV_8U, cv::Scalar(128));
+    writePointCloud(dir + "/perfect.pcd", perfect);
+    std::string report;
+    ASSERT_EQ(test::runCommand(cli() + " evaluate --cloud " + dir + "/perfect.pcd --truth " + out,
+                               &report),
+              0)
+        << report;
+    EXPECT_NEAR(valueOf(report, "rms_mm"), 0.0, 1e-4) << report;
+    EXPECT_NEAR(valueOf(report, "completeness_percent"), 100.0, 1e-6);
+    EXPECT_NEAR(valueOf(report, "outlier_percent"), 0.0, 1e-6);
+
+    // Move every other row 2 mm deeper along its camera ray: known RMS and outlier rate.
+    for (int y = 0; y < perfect.xyz.rows; y += 2)
+        for (int x = 0; x < perfect.xyz.cols; ++x) {
+            cv::Vec3f& p = perfect.xyz.at<cv::Vec3f>(y, x);
+            p *= (p[2] + 2.0f) / p[2];
+        }
+    writePointCloud(dir + "/shifted.pcd", perfect);
+    writePointCloud(dir + "/shifted.ply", perfect);
+    ASSERT_EQ(test::runCommand(cli() + " evaluate --cloud " + dir + "/shifted.pcd --truth " + out,
+                               &report),
+              0);
+    EXPECT_NEAR(valueOf(report, "rms_mm"), std::sqrt(2.0), 0.02) << report;
+    EXPECT_NEAR(valueOf(report, "outlier_percent"), 50.0, 1.0) << report;
+    EXPECT_NEAR(valueOf(report, "p95_mm"), 2.0, 1e-3) << report;
+    // A PLY (finite points only) is matched by projecting its points into the camera.
+    ASSERT_EQ(test::runCommand(cli() + " evaluate --cloud " + dir + "/shifted.ply --truth " + out,
+                               &report),
+              0)
+        << report;
+    EXPECT_NEAR(valueOf(report, "outlier_percent"), 50.0, 1.0) << report;
+    EXPECT_NEAR(valueOf(report, "rms_mm"), std::sqrt(2.0), 0.02) << report;
+    EXPECT_GT(valueOf(report, "completeness_percent"), 99.0) << report;
+}
+
+TEST(SimCli, BadInputsGiveExitCodesAndNamedFiles) {
+    const std::string dir = test::makeTempDir("badcli");
+    std::string log;
+    EXPECT_EQ(test::runCommand(cli() + " simulate --rig " + dir + "/none.yml --out " + dir + "/o",
+                               &log),
+              3);
+    EXPECT_NE(log.find(dir + "/none.yml"), std::string::npos) << log;
+    EXPECT_EQ(test::runCommand(cli() + " simulate --scene " + dir + "/none.yml --out " + dir + "/o",
+                               &log),
+              3);
+    EXPECT_NE(log.find("none.yml"), std::string::npos) << log;
+    EXPECT_EQ(test::runCommand(cli() + " simulate --dir sideways --out " + dir + "/o", &log), 2);
+    EXPECT_EQ(test::runCommand(cli() + " simulate --codec NoSuchCodec --out " + dir + "/o", &log), 2);
+    EXPECT_EQ(test::runCommand(cli() + " simulate --noise maybe --out " + dir + "/o", &log), 2);
+    EXPECT_EQ(test::runCommand(cli() + " simulate", &log), 2);  // --out is required
+    std::ofstream(dir + "/file") << "x";
+    EXPECT_EQ(test::runCommand(cli() + " simulate --scene " + writeScene(dir) + " --out " + dir +
+                                   "/file/sub",
+                               &log),
+              4);
+    EXPECT_EQ(test::runCommand(cli() + " evaluate --cloud " + dir + "/c.pcd --truth " + dir, &log), 3);
+    EXPECT_NE(log.find("xyz.tiff"), std::string::npos) << log;
+    EXPECT_EQ(test::runCommand(cli() + " simulate --help", &log), 0);
+    EXPECT_NE(log.find("--noise"), std::string::npos);
+    EXPECT_EQ(test::runCommand(cli() + " evaluate --help", &log), 0);
+    EXPECT_NE(log.find("completeness"), std::string::npos);
+}
