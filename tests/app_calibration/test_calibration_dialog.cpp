@@ -14,7 +14,9 @@
 
 #include "app/calibration_dialog.h"
 #include "core/calibration/calibration_data.h"
+#include "core/calibration/virtual_calibration.h"
 #include "core/codec/codec.h"
+#include "core/sim/virtual_stage.h"
 #include "core/io/frame_sequence_io.h"
 #include "core/triangulation/triangulator.h"
 #include "support/test_support.h"
@@ -121,6 +123,49 @@ private slots:
         QVERIFY(dialog.exportSequences(exp));
         CalibrationDialog again(nullptr);
         QCOMPARE(again.importSequences(exp), 6);
+    }
+
+    // Snap through the device interfaces: the virtual camera and projector share a stage whose
+    // scene holds the board at a new pose before each Snap.
+    void snapWithVirtualDevices() {
+        const std::string id = "calibration-dialog-test";
+        {
+            QSettings s;
+            s.setValue("camera/backend", "virtual");
+            s.setValue("camera/id", QString::fromStdString(id));
+            s.setValue("projector/backend", "virtual");
+            s.setValue("projector/id", QString::fromStdString(id));
+            s.setValue("trigger/delay", 0);
+        }
+        const sl::sim::VirtualRig rig = sl::sim::VirtualRig::loadDefault();
+        auto stage = sl::sim::VirtualStage::get(id);
+        sl::TargetSpec t;
+        t.rows = 9;
+        t.cols = 13;
+        t.spacing = 15;
+        const auto poses = sl::virtualBoardPoses(rig, t, 4);
+        CalibrationDialog dialog(nullptr);
+        QVERIFY(dialog.hasCamera());
+        dialog.setTarget(t);
+        for (const auto& pose : poses) {
+            sl::sim::Scene scene;
+            scene.surfaces.push_back(sl::sim::makeCheckerboard(9, 13, 15, pose, 0.12, 0.6));
+            stage->setScanner(std::make_shared<const sl::sim::VirtualScanner>(rig, std::move(scene)));
+            QVERIFY(dialog.snap());
+        }
+        QCOMPARE(dialog.sequenceCount(), 4);
+        QSignalSpy finished(&dialog, &CalibrationDialog::calibrationFinished);
+        QVERIFY(dialog.startCalibration());
+        QVERIFY(finished.wait(240000));
+        QCOMPARE(finished.first().first().toBool(), true);
+        auto res = dialog.result();
+        QCOMPARE(res->usedViews(), 4);
+        QCOMPARE(res->data.screenResX, rig.projectorSize().width);
+        QVERIFY(std::fabs(res->data.Kc(0, 0) / rig.calibration.Kc(0, 0) - 1.0) < 0.02);
+        QVERIFY(std::fabs(res->data.Kp(0, 0) / rig.calibration.Kp(0, 0) - 1.0) < 0.02);
+        QSettings s;
+        s.setValue("camera/backend", "none");
+        s.setValue("projector/backend", "none");
     }
 
     void nothingToCalibrate() {
