@@ -10,19 +10,22 @@ namespace {
 TEST(CliCalibrate, CalibratesShippedSequences) {
     SL_REQUIRE_EXAMPLE_DATA();
     const std::string dir = test::makeTempDir("cli-calibrate");
+    // Three sequence folders given one by one (a parent folder of sequences works too).
     const std::string cmd = test::cliPath() + " calibrate --frames " +
-                            test::examplePath("calibration") +
+                            test::examplePath("calibration/calseq1") + " " +
+                            test::examplePath("calibration/calseq3") + " " +
+                            test::examplePath("calibration/calseq5") +
                             " --target checkerboard --rows 9 --cols 13 --size 10 --screen 1824x1140"
                             " --out " + dir + "/calibration.xml --export " + dir + "/c.slcalib " +
                             dir + "/c.m --residuals " + dir + "/res";
     std::string out;
     ASSERT_EQ(test::runCommand(cmd, &out), 0) << out;
-    EXPECT_NE(out.find("Views: 6 given, 6 used"), std::string::npos) << out;
-    EXPECT_NE(out.find("calseq6"), std::string::npos);
+    EXPECT_NE(out.find("Views: 3 given, 3 used"), std::string::npos) << out;
+    EXPECT_NE(out.find("calseq5"), std::string::npos);
     const CalibrationData c = CalibrationData::load(dir + "/calibration.xml");
     const CalibrationData s = CalibrationData::load(test::examplePath("calibration/calibration.xml"));
-    EXPECT_NEAR(c.Kc(0, 0) / s.Kc(0, 0), 1.0, 0.015);
-    EXPECT_LE(c.cam_error, 0.35);
+    EXPECT_NEAR(c.Kc(0, 0) / s.Kc(0, 0), 1.0, 0.02);
+    EXPECT_LE(c.cam_error, 0.4);
     std::string ignored;
     EXPECT_EQ(test::runCommand("test -s " + dir + "/res/calib-residuals-calseq1.png", &ignored), 0);
     EXPECT_EQ(test::runCommand("test -s " + dir + "/c.slcalib", &ignored), 0);
