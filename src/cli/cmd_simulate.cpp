@@ -10,10 +10,28 @@
 #include "core/io/frame_sequence_io.h"
 #include "core/sim/virtual_scanner.h"
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 namespace fs = std::filesystem;
 
 namespace sl::cli {
 namespace {
+
+// Ground-truth depth as a colour image for a quick look: near = red, far = blue, black where
+// no surface is seen.
+cv::Mat depthPreview(const cv::Mat& depth) {
+    const cv::Mat valid = depth == depth;  // not NaN
+    double lo = 0, hi = 1;
+    cv::minMaxLoc(depth, &lo, &hi, nullptr, nullptr, valid);
+    cv::Mat grey;
+    const double span = std::max(hi - lo, 1e-6);
+    depth.convertTo(grey, CV_8U, -255.0 / span, 255.0 * hi / span);
+    cv::Mat colour;
+    cv::applyColorMap(grey, colour, cv::COLORMAP_TURBO);
+    colour.setTo(cv::Scalar::all(0), ~valid);
+    return colour;
+}
 
 int runSimulate(const Args& args) {
     args.allowOnly({"rig", "scene", "codec", "dir", "out", "seed", "noise"});
@@ -59,6 +77,9 @@ int runSimulate(const Args& args) {
         writeFrameSequence(out, frames);
         scanner.rig().save(out);  // calibration.xml + rig.yml
         scanner.groundTruth().save(out);
+        const std::string preview = (fs::path(out) / "depth_preview.png").string();
+        if (!cv::imwrite(preview, depthPreview(scanner.groundTruth().depth)))
+            throw Error("cannot write " + preview);
     } catch (const Error& e) {
         std::cerr << "slstudio-cli simulate: " << e.what() << "\n";
         return kOutputFailed;
@@ -89,7 +110,8 @@ SL_CLI_COMMAND(Command{
     "  calibration.xml, rig.yml  the rig (geometry and radiometry)\n"
     "  xyz.tiff                  ground-truth points, 32-bit float x3, mm, camera frame\n"
     "  depth.tiff, up.tiff, vp.tiff  ground-truth depth (mm) and projector coordinates\n"
-    "  mask.png, shadow.png      pixels seen and lit / seen but not lit by the projector\n\n"
+    "  mask.png, shadow.png      pixels seen and lit / seen but not lit by the projector\n"
+    "  depth_preview.png         the true depth as a colour image (near red, far blue)\n\n"
     "  --rig R      rig .yml (naming its calibration.xml) or a folder with calibration.xml\n"
     "               [+ rig.yml]; default: the shipped default rig\n"
     "  --scene S    scene .yml; default: the shipped default scene\n"

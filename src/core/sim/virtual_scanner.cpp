@@ -28,13 +28,16 @@ inline std::uint64_t splitmix64(std::uint64_t x) {
     return x ^ (x >> 31);
 }
 
-// Standard normal quantiles at (i + 0.5) / 65536: a 16-bit uniform index gives a normal
-// deviate with one table lookup (tails truncated at ~4.3 sigma).
+// Standard normal quantiles at (i + 0.5) / 4096: a 12-bit uniform index gives a normal
+// deviate with one lookup into an L1-resident table (tails truncated at ~3.5 sigma, which
+// is immaterial once the signal is quantised to whole DN).
+constexpr int kNormalBits = 12;
 const float* normalTable() {
     static const std::vector<float> table = [] {
-        std::vector<float> t(65536);
-        for (int i = 0; i < 65536; ++i) {
-            const double p = (i + 0.5) / 65536.0;
+        const int n = 1 << kNormalBits;
+        std::vector<float> t(n);
+        for (int i = 0; i < n; ++i) {
+            const double p = (i + 0.5) / n;
             double lo = -10, hi = 10;
             for (int it = 0; it < 60; ++it) {
                 const double mid = 0.5 * (lo + hi);
@@ -46,6 +49,11 @@ const float* normalTable() {
         return t;
     }();
     return table.data();
+}
+
+inline std::uint8_t quantise(float v) {
+    const int q = cvRound(v);
+    return static_cast<std::uint8_t>(q < 0 ? 0 : (q > 255 ? 255 : q));
 }
 
 }  // namespace
@@ -373,21 +381,19 @@ void VirtualScanner::Impl::renderInto(const cv::Mat& patternIn, std::uint64_t fr
     // Gain, noise, black level, 8-bit quantisation with saturation.
     auto sensorRow = [&](int y, const float* S, std::uint8_t* o) {
         if (!noise) {
-            for (int x = 0; x < w; ++x) {
-                const float v = gain * S[x] + black;
-                o[x] = static_cast<std::uint8_t>(std::clamp(std::nearbyint(v), 0.f, 255.f));
-            }
+            for (int x = 0; x < w; ++x) o[x] = quantise(gain * S[x] + black);
             return;
         }
+        // Five 12-bit uniforms per 64-bit draw.
+        constexpr std::uint64_t kMask = (1u << kNormalBits) - 1;
         std::uint64_t state = splitmix64(seed ^ (std::uint64_t(y) * 0xD1B54A32D192ED03ull));
-        for (int x0 = 0; x0 < w; x0 += 4) {
+        for (int x0 = 0; x0 < w; x0 += 5) {
             state = splitmix64(state);
-            const int xe = std::min(x0 + 4, w);
+            const int xe = std::min(x0 + 5, w);
             std::uint64_t bits = state;
-            for (int x = x0; x < xe; ++x, bits >>= 16) {
+            for (int x = x0; x < xe; ++x, bits >>= kNormalBits) {
                 const float sigma = std::sqrt(shotVar * std::max(S[x], 0.f) + readVar);
-                const float v = gain * S[x] + black + sigma * gauss[bits & 0xFFFF];
-                o[x] = static_cast<std::uint8_t>(std::clamp(std::nearbyint(v), 0.f, 255.f));
+                o[x] = quantise(gain * S[x] + black + sigma * gauss[bits & kMask]);
             }
         }
     };
