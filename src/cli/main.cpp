@@ -17,9 +17,11 @@ void printOverview() {
     std::cout << "usage: slstudio-cli <command> [options]\n\n"
                  "SLStudio command-line tool: structured-light patterns, reconstruction,\n"
                  "simulation and calibration without the GUI.\n\ncommands:\n";
+    size_t width = 12;
+    for (const auto& entry : registry()) width = std::max(width, entry.first.size());
     for (const auto& [name, c] : registry()) {
         std::cout << "  " << name;
-        for (size_t i = name.size(); i < 14; ++i) std::cout << ' ';
+        for (size_t i = name.size(); i < width + 2; ++i) std::cout << ' ';
         std::cout << c.summary << "\n";
     }
     std::cout << "\nRun 'slstudio-cli <command> --help' for a command's options.\n";
