@@ -175,6 +175,11 @@ void CalibrationDialog::buildUi() {
     const sl::CalibrationFlags defaults;
     cameraFlags_ = new QLineEdit(QString::fromStdString(sl::calibrationFlagsToString(defaults.camera)), methodBox);
     projectorFlags_ = new QLineEdit(QString::fromStdString(sl::calibrationFlagsToString(defaults.projector)), methodBox);
+    cameraFlags_->setObjectName("cameraFlags");
+    projectorFlags_->setObjectName("projectorFlags");
+    method_->setObjectName("method");
+    robust_->setObjectName("robust");
+    radius_->setObjectName("radius");
     mf->addRow(tr("Mapping"), method_);
     mf->addRow(tr("Robust fit"), robust_);
     mf->addRow(tr("Window radius"), radius_);
