@@ -32,6 +32,7 @@ const char* kCalibrateUsage =
     "  --method M          homography (default) or rbf\n"
     "  --robust F          lmeds (default), ransac or lsq (homography method)\n"
     "  --radius PX         window radius around each corner (default 10)\n"
+    "  --ransac-threshold PX  RANSAC inlier distance in projector px (default 2)\n"
     "  --camera-flags F    OpenCV flags, e.g. fix_aspect_ratio,fix_principal_point,fix_k2,\n"
     "                      fix_k3,zero_tangent_dist (the default)\n"
     "  --projector-flags F default fix_aspect_ratio,fix_k3\n"
@@ -42,7 +43,7 @@ const char* kCalibrateUsage =
 
 int runCalibrate(const Args& args) {
     args.allowOnly({"frames", "target", "rows", "cols", "size", "screen", "out", "export",
-                    "report", "residuals", "magnify", "method", "robust", "radius",
+                    "report", "residuals", "magnify", "method", "robust", "radius", "ransac-threshold",
                     "camera-flags", "projector-flags", "stereo-flags", "no-outlier-rejection",
                     "no-partial", "min-views"});
     CalibratorOptions o;
@@ -60,6 +61,7 @@ int runCalibrate(const Args& args) {
         o.mapping.method = parseMappingMethod(args.get("method", "homography"));
         o.mapping.robust = parseRobustFit(args.get("robust", "lmeds"));
         o.mapping.windowRadius = args.getDouble("radius", 10.0);
+        o.mapping.ransacThreshold = args.getDouble("ransac-threshold", 2.0);
         if (args.has("camera-flags")) o.flags.camera = parseCalibrationFlags(args.get("camera-flags"));
         if (args.has("projector-flags"))
             o.flags.projector = parseCalibrationFlags(args.get("projector-flags"));

@@ -34,7 +34,7 @@ struct ProjectorMappingOptions {
     double windowRadius = 10.0;
     int minPixels = 10;             // fewer valid pixels: the point is skipped
     double minInlierFraction = 0.9; // robust fits: fewer inliers: the point is skipped
-    double ransacThreshold = 0.5;   // projector px, RANSAC only
+    double ransacThreshold = 2.0;   // projector px, RANSAC only (decoding noise is ~0.5 px)
     double rbfShape = 0.2;          // psi(r²) = exp(-shape · r²), r in camera px
     double rbfLambda = 100.0;       // added to the kernel diagonal (smoothing)
 };
