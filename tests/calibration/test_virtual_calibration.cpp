@@ -8,6 +8,7 @@
 #include "core/calibration/calibrator.h"
 #include "core/calibration/virtual_calibration.h"
 #include "core/sim/rig.h"
+#include "core/sim/virtual_scanner.h"
 
 namespace sl {
 namespace {
@@ -50,6 +51,46 @@ TEST(VirtualCalibration, RecoversDefaultRig) {
     EXPECT_LE(d.cam_error, 0.2);
     EXPECT_LE(d.proj_error, 0.3);
     std::cout << r.report();
+}
+
+// Symmetric circle grid, one view with the board partly outside the camera image: that view
+// is detected as a partial grid and still contributes.
+TEST(VirtualCalibration, CircleGridWithPartialView) {
+    const sim::VirtualRig rig = sim::VirtualRig::loadDefault();
+    VirtualCalibrationOptions vo;
+    vo.target.type = TargetType::Circles;
+    vo.target.rows = 7;
+    vo.target.cols = 9;
+    vo.target.spacing = 20;
+    vo.poses = 5;
+    VirtualCalibrationSet set = renderVirtualCalibrationSet(rig, vo);
+    // The first pose moved 90 mm to the right: about a third of the grid leaves the image.
+    sim::Pose shifted = set.poses[0];
+    shifted.t += cv::Vec3d(90, 0, 0);
+    sim::Scene scene;
+    scene.surfaces.push_back(sim::makeCircleGrid(7, 9, 20, 10, shifted, vo.light, vo.dark));
+    sim::VirtualScanner scanner(rig, std::move(scene));
+    set.sequences.push_back(scanner.renderSequence("Calibration", CodecDir::Both));
+    set.names.push_back("partial");
+
+    CalibratorOptions o;
+    o.target = vo.target;
+    o.screenSize = rig.projectorSize();
+    o.flags.camera = parseCalibrationFlags("fix_aspect_ratio,fix_k3");
+    Calibrator cal(o);
+    for (size_t k = 0; k < set.sequences.size(); ++k) cal.addSequence(set.sequences[k], set.names[k]);
+    const CalibrationResult r = cal.calibrate();
+    EXPECT_EQ(r.usedViews(), 6) << r.report();
+    const CalibrationView& p = r.views.back();
+    EXPECT_TRUE(p.detection.partial) << p.message;
+    EXPECT_GE(p.mappedPoints, 20);
+    EXPECT_LT(p.mappedPoints, 63);
+    EXPECT_LT(p.cameraError, 0.3);
+    EXPECT_NEAR(r.data.Kc(0, 0) / set.truth.Kc(0, 0), 1.0, 0.005);
+    EXPECT_NEAR(r.data.Kp(0, 0) / set.truth.Kp(0, 0), 1.0, 0.005);
+    EXPECT_LT(cv::norm(r.data.Tp - set.truth.Tp) / cv::norm(set.truth.Tp), 0.005);
+    EXPECT_LE(r.data.cam_error, 0.2);
+    EXPECT_LE(r.data.proj_error, 0.3);
 }
 
 TEST(VirtualCalibration, PosesSeeTheWholeBoard) {
