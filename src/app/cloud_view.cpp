@@ -1,0 +1,322 @@
+#include "app/cloud_view.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <numeric>
+
+#include <QOpenGLContext>
+#include <QOpenGLFunctions>
+#include <QSurfaceFormat>
+#include <QVBoxLayout>
+
+#include <QVTKOpenGLNativeWidget.h>
+#include <vtkActor.h>
+#include <vtkAxesActor.h>
+#include <vtkCamera.h>
+#include <vtkCaptionActor2D.h>
+#include <vtkCellArray.h>
+#include <vtkFloatArray.h>
+#include <vtkGenericOpenGLRenderWindow.h>
+#include <vtkIdTypeArray.h>
+#include <vtkInteractorStyleTrackballCamera.h>
+#include <vtkLookupTable.h>
+#include <vtkMatrix4x4.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkRenderWindowInteractor.h>
+#include <vtkRenderer.h>
+#include <vtkSmartPointer.h>
+#include <vtkTextActor.h>
+#include <vtkTextProperty.h>
+
+namespace sl::app {
+
+void configureSurfaceFormat() {
+    QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+}
+
+namespace {
+
+// The VTK widget, with hooks for context creation (to learn the renderer) and for timing
+// each paint.
+class RenderWidget : public QVTKOpenGLNativeWidget {
+public:
+    using QVTKOpenGLNativeWidget::QVTKOpenGLNativeWidget;
+    std::function<void()> onInitialized;
+    std::function<void(double)> onPainted;
+
+protected:
+    void initializeGL() override {
+        QVTKOpenGLNativeWidget::initializeGL();
+        if (onInitialized) onInitialized();
+    }
+    void paintGL() override {
+        const auto t0 = std::chrono::steady_clock::now();
+        QVTKOpenGLNativeWidget::paintGL();
+        const double ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count();
+        if (onPainted) onPainted(ms);
+    }
+};
+
+vtkSmartPointer<vtkAxesActor> makeAxes(const char* name, double length, bool labels) {
+    auto axes = vtkSmartPointer<vtkAxesActor>::New();
+    axes->SetTotalLength(length, length, length);
+    axes->SetShaftTypeToCylinder();
+    axes->SetCylinderRadius(0.02);
+    axes->SetConeRadius(0.3);
+    if (labels) {
+        axes->SetXAxisLabelText((std::string(name) + " x").c_str());
+        axes->SetYAxisLabelText((std::string(name) + " y").c_str());
+        axes->SetZAxisLabelText((std::string(name) + " z").c_str());
+        for (vtkCaptionActor2D* c :
+             {axes->GetXAxisCaptionActor2D(), axes->GetYAxisCaptionActor2D(),
+              axes->GetZAxisCaptionActor2D()}) {
+            c->GetCaptionTextProperty()->SetFontSize(12);
+            c->GetCaptionTextProperty()->ShadowOff();
+            c->GetCaptionTextProperty()->BoldOff();
+            c->GetCaptionTextProperty()->ItalicOff();
+        }
+    } else {
+        axes->AxisLabelsOff();
+    }
+    return axes;
+}
+
+}  // namespace
+
+struct CloudView::Impl {
+    RenderWidget* widget = nullptr;
+    vtkNew<vtkGenericOpenGLRenderWindow> window;
+    vtkNew<vtkRenderer> renderer;
+    vtkNew<vtkPolyData> polyData;
+    vtkNew<vtkPolyDataMapper> mapper;
+    vtkNew<vtkActor> actor;
+    vtkNew<vtkLookupTable> depthLut;
+    vtkNew<vtkTextActor> caption;
+    vtkSmartPointer<vtkAxesActor> cameraAxes, projectorAxes;
+    std::shared_ptr<const DisplayCloud> cloud;
+    bool colorByDepth = false;
+    bool viewFitted = false;
+    bool cloudPending = false;
+    QString rendererName;
+    bool software = false;
+    double lastRenderMs = 0;
+    double projectorOrigin[3] = {0, 0, 0};
+
+    void applyColouring() {
+        if (!cloud || cloud->size() == 0) return;
+        mapper->ScalarVisibilityOn();
+        mapper->SetScalarModeToUsePointFieldData();
+        if (colorByDepth) {
+            mapper->SelectColorArray("depth");
+            mapper->SetColorModeToMapScalars();
+            mapper->SetLookupTable(depthLut);
+            const double lo = cloud->zMin, hi = std::max(cloud->zMax, cloud->zMin + 1e-3f);
+            mapper->SetScalarRange(lo, hi);
+            depthLut->SetRange(lo, hi);
+        } else {
+            mapper->SelectColorArray("shading");
+            mapper->SetColorModeToDirectScalars();
+        }
+    }
+
+    void updateCaption() {
+        if (!cloud) {
+            caption->SetInput("No point cloud yet: Scan > Start");
+            return;
+        }
+        char text[160];
+        std::snprintf(text, sizeof text, "%d points (%zu shown), z %.0f-%.0f mm, colour: %s",
+                      cloud->validPoints, cloud->size(), cloud->zMin, cloud->zMax,
+                      colorByDepth ? "depth" : "shading");
+        caption->SetInput(text);
+    }
+};
+
+CloudView::CloudView(QWidget* parent) : QWidget(parent), impl_(std::make_unique<Impl>()) {
+    Impl& d = *impl_;
+    auto* layout = new QVBoxLayout(this);
+    layout->setContentsMargins(0, 0, 0, 0);
+    d.widget = new RenderWidget(this);
+    d.widget->setObjectName("cloudRenderWidget");
+    layout->addWidget(d.widget);
+    d.widget->setRenderWindow(d.window);
+    d.window->AddRenderer(d.renderer);
+    d.renderer->SetBackground(0, 0, 0);
+
+    vtkNew<vtkInteractorStyleTrackballCamera> style;
+    d.window->GetInteractor()->SetInteractorStyle(style);
+
+    d.mapper->SetInputData(d.polyData);
+    d.actor->SetMapper(d.mapper);
+    d.actor->GetProperty()->SetPointSize(2);
+    d.actor->GetProperty()->LightingOff();
+    d.renderer->AddActor(d.actor);
+
+    d.depthLut->SetHueRange(0.667, 0.0);  // near blue .. far red
+    d.depthLut->SetSaturationRange(1, 1);
+    d.depthLut->SetValueRange(1, 1);
+    d.depthLut->Build();
+
+    d.cameraAxes = makeAxes("cam", 50.0, true);
+    d.projectorAxes = makeAxes("proj", 50.0, true);
+    d.renderer->AddActor(d.cameraAxes);
+    d.renderer->AddActor(d.projectorAxes);
+    d.projectorAxes->VisibilityOff();
+
+    d.caption->GetTextProperty()->SetFontSize(14);
+    d.caption->GetTextProperty()->SetColor(0.85, 0.85, 0.85);
+    d.caption->SetDisplayPosition(10, 10);
+    d.renderer->AddViewProp(d.caption);
+    d.updateCaption();
+
+    d.widget->onInitialized = [this] {
+        Impl& d = *impl_;
+        QOpenGLContext* ctx = QOpenGLContext::currentContext();
+        if (ctx) {
+            const auto* name =
+                reinterpret_cast<const char*>(ctx->functions()->glGetString(GL_RENDERER));
+            d.rendererName = name ? QString::fromLatin1(name) : QString();
+            const QString lower = d.rendererName.toLower();
+            d.software = lower.contains("llvmpipe") || lower.contains("softpipe") ||
+                         lower.contains("swrast") || lower.contains("software");
+            emit rendererKnown(d.rendererName, d.software);
+        }
+    };
+    d.widget->onPainted = [this](double ms) {
+        Impl& d = *impl_;
+        d.lastRenderMs = ms;
+        if (d.cloudPending) {
+            d.cloudPending = false;
+            emit cloudDisplayed(ms);
+        }
+    };
+    resetView();
+}
+
+CloudView::~CloudView() = default;
+
+void CloudView::setCloud(std::shared_ptr<const DisplayCloud> cloud) {
+    Impl& d = *impl_;
+    d.cloud = std::move(cloud);
+    const vtkIdType n = d.cloud ? static_cast<vtkIdType>(d.cloud->size()) : 0;
+
+    vtkNew<vtkFloatArray> coords;
+    coords->SetNumberOfComponents(3);
+    coords->SetNumberOfTuples(n);
+    vtkNew<vtkUnsignedCharArray> shading;
+    shading->SetName("shading");
+    shading->SetNumberOfComponents(3);
+    shading->SetNumberOfTuples(n);
+    vtkNew<vtkFloatArray> depth;
+    depth->SetName("depth");
+    depth->SetNumberOfTuples(n);
+    vtkNew<vtkIdTypeArray> offsets, connectivity;
+    offsets->SetNumberOfTuples(n + 1);
+    connectivity->SetNumberOfTuples(n);
+    if (n > 0) {
+        std::copy(d.cloud->xyz.begin(), d.cloud->xyz.end(), coords->GetPointer(0));
+        unsigned char* rgb = shading->GetPointer(0);
+        float* z = depth->GetPointer(0);
+        for (vtkIdType i = 0; i < n; ++i) {
+            const unsigned char g = d.cloud->shading[i];
+            rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = g;
+            z[i] = d.cloud->xyz[3 * i + 2];
+        }
+        std::iota(connectivity->GetPointer(0), connectivity->GetPointer(0) + n, vtkIdType(0));
+    }
+    std::iota(offsets->GetPointer(0), offsets->GetPointer(0) + n + 1, vtkIdType(0));
+
+    vtkNew<vtkPoints> points;
+    points->SetData(coords);
+    vtkNew<vtkCellArray> verts;
+    verts->SetData(offsets, connectivity);
+    d.polyData->SetPoints(points);
+    d.polyData->SetVerts(verts);
+    d.polyData->GetPointData()->Initialize();
+    d.polyData->GetPointData()->AddArray(shading);
+    d.polyData->GetPointData()->AddArray(depth);
+    d.polyData->Modified();
+    d.applyColouring();
+    d.updateCaption();
+
+    if (!d.viewFitted && n > 0) {
+        resetView();  // the first cloud decides the initial view
+        d.viewFitted = true;
+    } else {
+        d.renderer->ResetCameraClippingRange();
+    }
+    d.cloudPending = true;
+    d.window->Render();
+}
+
+std::shared_ptr<const DisplayCloud> CloudView::cloud() const { return impl_->cloud; }
+
+void CloudView::setRig(const CalibrationData& c) {
+    Impl& d = *impl_;
+    // X_proj = Rp X_cam + Tp, so the projector frame in camera coordinates is
+    // R = Rp^T, origin = -Rp^T Tp.
+    const cv::Matx33d Rt = c.Rp.t();
+    const cv::Vec3d o = -(Rt * c.Tp);
+    vtkNew<vtkMatrix4x4> m;
+    for (int r = 0; r < 3; ++r) {
+        for (int k = 0; k < 3; ++k) m->SetElement(r, k, Rt(r, k));
+        m->SetElement(r, 3, o[r]);
+        d.projectorOrigin[r] = o[r];
+    }
+    d.projectorAxes->SetUserMatrix(m);
+    d.projectorAxes->SetVisibility(cv::norm(c.Tp) > 0 ? 1 : 0);
+    d.window->Render();
+}
+
+void CloudView::setColorByDepth(bool depth) {
+    impl_->colorByDepth = depth;
+    impl_->applyColouring();
+    impl_->updateCaption();
+    impl_->window->Render();
+}
+
+bool CloudView::colorByDepth() const { return impl_->colorByDepth; }
+QString CloudView::renderer() const { return impl_->rendererName; }
+bool CloudView::softwareRenderer() const { return impl_->software; }
+double CloudView::lastRenderMs() const { return impl_->lastRenderMs; }
+
+QImage CloudView::grabImage() { return impl_->widget->grabFramebuffer(); }
+
+void CloudView::resetView() {
+    Impl& d = *impl_;
+    vtkCamera* cam = d.renderer->GetActiveCamera();
+    cam->SetPosition(0, 0, -1);
+    cam->SetFocalPoint(0, 0, 0);
+    cam->SetViewUp(0, -1, 0);
+    double b[6] = {-60, 60, -60, 60, -10, 60};  // both frames when there is no cloud
+    for (int i = 0; i < 3; ++i) {
+        b[2 * i] = std::min(b[2 * i], d.projectorOrigin[i] - 60);
+        b[2 * i + 1] = std::max(b[2 * i + 1], d.projectorOrigin[i] + 60);
+    }
+    if (d.cloud && d.cloud->size() > 0) {
+        double cb[6];
+        d.polyData->GetBounds(cb);
+        for (int i = 0; i < 3; ++i) {
+            b[2 * i] = std::min(b[2 * i], cb[2 * i]);
+            b[2 * i + 1] = std::max(b[2 * i + 1], cb[2 * i + 1]);
+        }
+        // Aim at the cloud's centre but keep the view along the optical axis.
+        cam->SetFocalPoint(0.5 * (cb[0] + cb[1]), 0.5 * (cb[2] + cb[3]), 0.5 * (cb[4] + cb[5]));
+        cam->SetPosition(0.5 * (cb[0] + cb[1]), 0.5 * (cb[2] + cb[3]), 0.5 * (cb[4] + cb[5]) - 1);
+    }
+    d.renderer->ResetCamera(b);
+    d.renderer->ResetCameraClippingRange();
+    d.window->Render();
+}
+
+}  // namespace sl::app
