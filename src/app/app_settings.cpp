@@ -9,8 +9,8 @@
 
 #include "core/util/log.h"
 
-#if __has_include("core/sim/virtual_scanner.h")
-#include "core/sim/virtual_scanner.h"
+#if __has_include("core/sim/rig.h")
+#include "core/sim/rig.h"
 #define SLAPP_HAVE_SIM 1
 #endif
 
@@ -206,7 +206,12 @@ void AppSettings::save(QSettings& s) const {
 std::string AppSettings::effectiveCalibrationPath() const {
     if (!calibrationPath.isEmpty()) return calibrationPath.toStdString();
     const std::string rig = defaultRigDir();
-    return rig.empty() ? std::string() : (std::filesystem::path(rig) / "calibration.xml").string();
+    if (rig.empty()) return {};
+    for (const char* name : {"calibration.xml", "default_calibration.xml"}) {
+        const std::filesystem::path p = std::filesystem::path(rig) / name;
+        if (std::filesystem::exists(p)) return p.string();
+    }
+    return (std::filesystem::path(rig) / "calibration.xml").string();
 }
 
 std::unique_ptr<QSettings> openSettings() { return std::make_unique<QSettings>(); }

@@ -1,0 +1,239 @@
+// The main window on the default virtual scanner, driven through its actions as a user
+// would: Start shows live clouds of the virtual scene, Stop joins every worker thread,
+// Save point cloud writes PLY and PCD that PCL reads back identical to the last cloud,
+// hammering Start/Stop neither crashes nor leaks threads, and the view is not blank.
+#include <QApplication>
+#include <QtTest>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/point_types.h>
+
+#include "app/cloud_view.h"
+#include "app/main_window.h"
+#include "app/panels.h"
+#include "app/pipeline.h"
+#include "app_test_support.h"
+#include "core/sim/virtual_scanner.h"
+
+using namespace sl;
+using namespace sl::app;
+
+namespace {
+
+// Depth range (mm) of what the default virtual camera sees, from the simulator's ground truth.
+struct SceneTruth {
+    float zMin = 0, zMax = 0;
+    int visible = 0;  // pixels that see a lit surface
+};
+
+const SceneTruth& sceneTruth() {
+    static const SceneTruth truth = [] {
+        const sim::VirtualScanner scanner = sim::VirtualScanner::loadDefault();
+        const sim::GroundTruth& gt = scanner.groundTruth();
+        SceneTruth t;
+        t.zMin = std::numeric_limits<float>::max();
+        t.zMax = std::numeric_limits<float>::lowest();
+        for (int y = 0; y < gt.depth.rows; ++y)
+            for (int x = 0; x < gt.depth.cols; ++x) {
+                const float z = gt.depth.at<float>(y, x);
+                if (!std::isfinite(z)) continue;
+                t.zMin = std::min(t.zMin, z);
+                t.zMax = std::max(t.zMax, z);
+            }
+        t.visible = cv::countNonZero(gt.mask);
+        return t;
+    }();
+    return truth;
+}
+
+int finitePoints(const PointCloud& c) {
+    int n = 0;
+    for (int y = 0; y < c.xyz.rows; ++y)
+        for (int x = 0; x < c.xyz.cols; ++x) n += std::isfinite(c.xyz.at<cv::Vec3f>(y, x)[2]) ? 1 : 0;
+    return n;
+}
+
+}  // namespace
+
+class MainWindowTest : public QObject {
+    Q_OBJECT
+    std::unique_ptr<MainWindow> window_;
+    int baselineThreads_ = 0;
+
+    void trigger(const char* name) {
+        QAction* a = window_->action(name);
+        QVERIFY2(a, name);
+        QVERIFY2(a->isEnabled(), name);
+        a->trigger();
+    }
+
+private slots:
+    void initTestCase() {
+        apptest::clearSettings();  // a fresh install: every default
+        window_ = std::make_unique<MainWindow>();
+        window_->resize(1200, 800);
+        window_->show();
+        QVERIFY(QTest::qWaitForWindowExposed(window_.get()));
+        QCOMPARE(QString::fromStdString(window_->settings().cameraBackend), QString("virtual"));
+        QCOMPARE(QString::fromStdString(window_->settings().projectorBackend), QString("virtual"));
+        sceneTruth();
+    }
+
+    void startShowsCloudsOfTheVirtualScene() {
+        const int threadsBefore = apptest::processThreads();
+        std::vector<CloudPtr> clouds;
+        auto conn = connect(window_.get(), &MainWindow::cloudReceived, this,
+                            [&] { clouds.push_back(window_->lastCloud()); });
+        trigger("actionStart");
+        QVERIFY(window_->pipeline()->isActive());
+        QCOMPARE(window_->pipeline()->runningThreads(), 3);
+        QVERIFY(!window_->action("actionStart")->isEnabled());
+        QVERIFY(window_->action("actionStop")->isEnabled());
+        QVERIFY2(apptest::waitFor([&] { return clouds.size() >= 3; }, 60000),
+                 qPrintable(QString("clouds: %1").arg(clouds.size())));
+        disconnect(conn);
+
+        const SceneTruth& truth = sceneTruth();
+        const cv::Size camera = window_->pipeline()->calibration().frameSize();
+        for (const CloudPtr& c : clouds) {
+            QCOMPARE(c->cloud.size(), camera);
+            const int valid = finitePoints(c->cloud);
+            // Most lit pixels decode; none can appear where the camera sees no lit surface
+            // (2 % slack for edge pixels the decoder's mask and the ground truth disagree on).
+            QVERIFY2(valid > truth.visible / 2, qPrintable(QString::number(valid)));
+            QVERIFY2(valid <= truth.visible * 1.02, qPrintable(QString::number(valid)));
+            QCOMPARE(c->display->validPoints, valid);
+            int inside = 0;
+            for (int y = 0; y < c->cloud.xyz.rows; ++y)
+                for (int x = 0; x < c->cloud.xyz.cols; ++x) {
+                    const float z = c->cloud.xyz.at<cv::Vec3f>(y, x)[2];
+                    if (std::isfinite(z) && z >= truth.zMin - 5 && z <= truth.zMax + 5) ++inside;
+                }
+            QVERIFY2(inside >= 0.99 * valid,
+                     qPrintable(QString("%1 of %2 points in %3..%4 mm").arg(inside).arg(valid)
+                                    .arg(truth.zMin).arg(truth.zMax)));
+            QVERIFY(c->times.captureMs > 0 && c->times.decodeMs > 0 && c->times.triangulateMs > 0);
+        }
+        QVERIFY(window_->cloudRate() > 0);
+        QVERIFY(window_->findChild<QLabel*>("rateLabel")->text().startsWith("PCPS: "));
+        QVERIFY(window_->findChild<QLabel*>("timesLabel")->text().contains("triangulate"));
+
+        trigger("actionStop");
+        QVERIFY(!window_->pipeline()->isActive());
+        QCOMPARE(window_->pipeline()->runningThreads(), 0);
+        QVERIFY(window_->action("actionStart")->isEnabled());
+        // The three worker threads are gone from the process (others may come and go).
+        QVERIFY(apptest::waitFor([&] { return apptest::processThreads() <= threadsBefore; }, 3000));
+        baselineThreads_ = apptest::processThreads();
+
+        // Panels were fed.
+        QVERIFY(!window_->findChild<ImagePanel*>("upPanel")->image().isNull());
+        QVERIFY(!window_->findChild<ImagePanel*>("shadingPanel")->image().isNull());
+        QVERIFY(!window_->findChild<ImagePanel*>("framesPanel")->image().isNull());
+        window_->logPanel()->flush();
+        QVERIFY(window_->logPanel()->toPlainText().contains("triangulate"));
+    }
+
+    void savePointCloudAsPlyAndPcd() {
+        CloudPtr last = window_->lastCloud();
+        QVERIFY(last);
+        const PointCloud& cloud = last->cloud;
+        const QString ply = apptest::scratchDir() + "/saved.ply";
+        const QString pcd = apptest::scratchDir() + "/saved.pcd";
+
+        window_->setPathHook([&](const QString&, const QString& filters, bool folder) {
+            return (!folder && filters.contains("PLY")) ? ply : QString();
+        });
+        trigger("actionSavePointCloud");
+        window_->setPathHook([&](const QString&, const QString&, bool) { return pcd; });
+        trigger("actionSavePointCloud");
+        window_->setPathHook({});
+
+        pcl::PointCloud<pcl::PointXYZRGB> fromPly, fromPcd;
+        QCOMPARE(pcl::io::loadPLYFile(ply.toStdString(), fromPly), 0);
+        QCOMPARE(pcl::io::loadPCDFile(pcd.toStdString(), fromPcd), 0);
+
+        // PLY: the finite points in row-major order. PCD: the organised grid with NaNs.
+        QCOMPARE(int(fromPly.size()), finitePoints(cloud));
+        QCOMPARE(int(fromPcd.width), cloud.xyz.cols);
+        QCOMPARE(int(fromPcd.height), cloud.xyz.rows);
+        size_t k = 0;
+        for (int y = 0; y < cloud.xyz.rows; ++y)
+            for (int x = 0; x < cloud.xyz.cols; ++x) {
+                const cv::Vec3f p = cloud.xyz.at<cv::Vec3f>(y, x);
+                const pcl::PointXYZRGB& q = fromPcd.at(x, y);
+                if (!std::isfinite(p[2])) {
+                    QVERIFY(!std::isfinite(q.z));
+                    continue;
+                }
+                const pcl::PointXYZRGB& r = fromPly[k++];
+                for (const pcl::PointXYZRGB* s : {&q, &r}) {
+                    if (std::abs(s->x - p[0]) > 1e-4f || std::abs(s->y - p[1]) > 1e-4f ||
+                        std::abs(s->z - p[2]) > 1e-4f)
+                        QFAIL(qPrintable(QString("point (%1,%2) differs").arg(x).arg(y)));
+                    if (s->r != cloud.shading.at<uchar>(y, x)) QFAIL("colour differs");
+                }
+            }
+        QCOMPARE(k, fromPly.size());
+    }
+
+    void hammeringStartStopNeitherCrashesNorLeaks() {
+        std::mt19937 rng(7);
+        std::uniform_int_distribution<int> pause(0, 60);
+        for (int i = 0; i < 20; ++i) {
+            window_->startScan();
+            QVERIFY(window_->pipeline()->isActive());
+            QTest::qWait(pause(rng));
+            window_->stopScan();
+            QVERIFY(!window_->pipeline()->isActive());
+            QCOMPARE(window_->pipeline()->runningThreads(), 0);
+        }
+        QVERIFY2(apptest::waitFor([&] { return apptest::processThreads() <= baselineThreads_; }, 3000),
+                 qPrintable(QString("threads %1, baseline %2")
+                                .arg(apptest::processThreads()).arg(baselineThreads_)));
+        // Still working afterwards.
+        const long before = window_->cloudsReceived();
+        window_->startScan();
+        QVERIFY(apptest::waitForClouds(*window_, before, 2, 60000));
+        window_->stopScan();
+        QCOMPARE(window_->pipeline()->runningThreads(), 0);
+    }
+
+    void screenshotShowsTheCloud() {
+        QVERIFY(window_->lastCloud());
+        QTest::qWait(300);
+        const QImage view = window_->cloudView()->grabImage();
+        QVERIFY(!view.isNull());
+        QVERIFY(view.width() > 200 && view.height() > 200);
+        // Lit pixels in the middle half of the view, where the cloud is after the initial fit.
+        int lit = 0, total = 0;
+        for (int y = view.height() / 4; y < 3 * view.height() / 4; y += 2)
+            for (int x = view.width() / 4; x < 3 * view.width() / 4; x += 2) {
+                ++total;
+                lit += qGray(view.pixel(x, y)) > 30 ? 1 : 0;
+            }
+        QVERIFY2(lit > total / 5, qPrintable(QString("%1 of %2 lit").arg(lit).arg(total)));
+
+        // The action writes the same view as PNG.
+        const QString png = apptest::scratchDir() + "/shot.png";
+        window_->setPathHook([&](const QString&, const QString&, bool) { return png; });
+        trigger("actionSaveScreenshot");
+        window_->setPathHook({});
+        QImage saved(png);
+        QCOMPARE(saved.size(), view.size());
+
+        // For the documentation: the whole window.
+        const QByteArray out = qgetenv("SLSTUDIO_SCREENSHOT");
+        if (!out.isEmpty()) QVERIFY(window_->grab().save(QString::fromLocal8Bit(out)));
+    }
+
+    void cleanupTestCase() { window_.reset(); }
+};
+
+SLAPP_TEST_MAIN(MainWindowTest, "slapp-main-window")
+#include "test_main_window.moc"

@@ -1,0 +1,109 @@
+// Preferences: defaults on a fresh install, every registered codec offered, values that
+// persist across a restart of the main window through the one settings store, and stored
+// values that are invalid falling back to the defaults with a log line.
+#include <QApplication>
+#include <QtTest>
+
+#include <QCheckBox>
+#include <QComboBox>
+#include <QSpinBox>
+
+#include "app/app_settings.h"
+#include "app/main_window.h"
+#include "app/panels.h"
+#include "app/preferences_dialog.h"
+#include "app_test_support.h"
+#include "core/codec/codec.h"
+
+using namespace sl;
+using namespace sl::app;
+
+class PreferencesTest : public QObject {
+    Q_OBJECT
+
+private slots:
+    void init() { apptest::clearSettings(); }
+
+    void freshInstallUsesTheVirtualScanner() {
+        MainWindow w;
+        const AppSettings& s = w.settings();
+        QCOMPARE(QString::fromStdString(s.codec), QString("PhaseShift2x3"));
+        QCOMPARE(s.direction, CodecDir::Horizontal);
+        QCOMPARE(QString::fromStdString(s.cameraBackend), QString("virtual"));
+        QCOMPARE(QString::fromStdString(s.projectorBackend), QString("virtual"));
+        QCOMPARE(s.triggerMode, TriggerMode::Software);
+        QVERIFY(s.continuous);
+        QVERIFY(!s.outputFolder.isEmpty());
+        // The default calibration exists, so Start works without configuration.
+        QVERIFY(QFileInfo::exists(QString::fromStdString(s.effectiveCalibrationPath())));
+        w.logPanel()->flush();
+        QVERIFY(!w.logPanel()->toPlainText().contains("invalid"));
+    }
+
+    void dialogListsEveryRegisteredCodec() {
+        MainWindow w;
+        std::unique_ptr<PreferencesDialog> dlg(w.createPreferencesDialog());
+        auto* combo = dlg->findChild<QComboBox*>("codecCombo");
+        QVERIFY(combo);
+        QStringList listed;
+        for (int i = 0; i < combo->count(); ++i) listed << combo->itemData(i).toString();
+        QStringList registered;
+        for (const std::string& n : CodecRegistry::instance().names(false))
+            registered << QString::fromStdString(n);
+        QCOMPARE(listed, registered);
+        QVERIFY(!listed.contains("Calibration"));  // internal
+        QCOMPARE(combo->currentData().toString(), QString("PhaseShift2x3"));
+        auto* cameras = dlg->findChild<QComboBox*>("cameraDeviceCombo");
+        QVERIFY(cameras->count() >= 1);
+        QCOMPARE(cameras->currentData().toString(), QString("default"));
+    }
+
+    void valuesPersistAcrossRestart() {
+        {
+            MainWindow w;
+            std::unique_ptr<PreferencesDialog> dlg(w.createPreferencesDialog());
+            auto* combo = dlg->findChild<QComboBox*>("codecCombo");
+            const int gray = combo->findData("GrayCode");
+            QVERIFY(gray >= 0);
+            combo->setCurrentIndex(gray);
+            dlg->findChild<QSpinBox*>("delaySpin")->setValue(75);
+            dlg->findChild<QCheckBox*>("verticalCheck")->setChecked(true);
+            w.acceptPreferences(*dlg);
+        }
+        MainWindow restarted;
+        QCOMPARE(QString::fromStdString(restarted.settings().codec), QString("GrayCode"));
+        QCOMPARE(restarted.settings().triggerDelayMs, 75);
+        QCOMPARE(restarted.settings().direction, CodecDir::Both);
+        std::unique_ptr<PreferencesDialog> dlg(restarted.createPreferencesDialog());
+        QCOMPARE(dlg->findChild<QComboBox*>("codecCombo")->currentData().toString(),
+                 QString("GrayCode"));
+        QCOMPARE(dlg->findChild<QSpinBox*>("delaySpin")->value(), 75);
+    }
+
+    void corruptValuesFallBackWithALogLine() {
+        {
+            QSettings s;
+            s.setValue("pattern/mode", "NoSuchCodec");
+            s.setValue("trigger/delay", "soon");
+            s.setValue("aquisition", "sometimes");
+            s.sync();
+        }
+        MainWindow w;
+        QCOMPARE(QString::fromStdString(w.settings().codec), QString("PhaseShift2x3"));
+        QCOMPARE(w.settings().triggerDelayMs, AppSettings().triggerDelayMs);
+        QVERIFY(w.settings().continuous);
+        w.logPanel()->flush();
+        const QString log = w.logPanel()->toPlainText();
+        QVERIFY2(log.contains("pattern/mode = 'NoSuchCodec' is invalid"), qPrintable(log));
+        QVERIFY(log.contains("using the default 'PhaseShift2x3'"));
+        QVERIFY(log.contains("trigger/delay = 'soon'"));
+        QVERIFY(log.contains("aquisition = 'sometimes'"));
+        // Saving writes the repaired values back.
+        w.applySettings(w.settings());
+        QSettings s;
+        QCOMPARE(s.value("pattern/mode").toString(), QString("PhaseShift2x3"));
+    }
+};
+
+SLAPP_TEST_MAIN(PreferencesTest, "slapp-preferences")
+#include "test_preferences.moc"
