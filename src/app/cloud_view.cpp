@@ -80,7 +80,8 @@ vtkSmartPointer<vtkAxesActor> makeAxes(const char* name, double length, bool lab
         for (vtkCaptionActor2D* c :
              {axes->GetXAxisCaptionActor2D(), axes->GetYAxisCaptionActor2D(),
               axes->GetZAxisCaptionActor2D()}) {
-            c->GetCaptionTextProperty()->SetFontSize(12);
+            c->GetTextActor()->SetTextScaleModeToNone();
+            c->GetCaptionTextProperty()->SetFontSize(13);
             c->GetCaptionTextProperty()->ShadowOff();
             c->GetCaptionTextProperty()->BoldOff();
             c->GetCaptionTextProperty()->ItalicOff();

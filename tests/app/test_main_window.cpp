@@ -5,6 +5,9 @@
 #include <QApplication>
 #include <QtTest>
 
+#include <QAction>
+#include <QLabel>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -18,7 +21,10 @@
 #include "app/panels.h"
 #include "app/pipeline.h"
 #include "app_test_support.h"
+#if __has_include("core/sim/virtual_scanner.h")
 #include "core/sim/virtual_scanner.h"
+#define SLAPP_HAVE_SIM 1
+#endif
 
 using namespace sl;
 using namespace sl::app;
@@ -33,9 +39,10 @@ struct SceneTruth {
 
 const SceneTruth& sceneTruth() {
     static const SceneTruth truth = [] {
+        SceneTruth t;
+#ifdef SLAPP_HAVE_SIM
         const sim::VirtualScanner scanner = sim::VirtualScanner::loadDefault();
         const sim::GroundTruth& gt = scanner.groundTruth();
-        SceneTruth t;
         t.zMin = std::numeric_limits<float>::max();
         t.zMax = std::numeric_limits<float>::lowest();
         for (int y = 0; y < gt.depth.rows; ++y)
@@ -46,6 +53,7 @@ const SceneTruth& sceneTruth() {
                 t.zMax = std::max(t.zMax, z);
             }
         t.visible = cv::countNonZero(gt.mask);
+#endif
         return t;
     }();
     return truth;
@@ -74,6 +82,9 @@ class MainWindowTest : public QObject {
 
 private slots:
     void initTestCase() {
+#ifndef SLAPP_HAVE_SIM
+        QFAIL("this build has no virtual scanner (src/core/sim)");
+#endif
         apptest::clearSettings();  // a fresh install: every default
         window_ = std::make_unique<MainWindow>();
         window_->resize(1200, 800);

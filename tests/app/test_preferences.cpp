@@ -28,10 +28,10 @@ private slots:
         MainWindow w;
         const AppSettings& s = w.settings();
         QCOMPARE(QString::fromStdString(s.codec), QString("PhaseShift2x3"));
-        QCOMPARE(s.direction, CodecDir::Horizontal);
+        QVERIFY(s.direction == CodecDir::Horizontal);
         QCOMPARE(QString::fromStdString(s.cameraBackend), QString("virtual"));
         QCOMPARE(QString::fromStdString(s.projectorBackend), QString("virtual"));
-        QCOMPARE(s.triggerMode, TriggerMode::Software);
+        QVERIFY(s.triggerMode == TriggerMode::Software);
         QVERIFY(s.continuous);
         QVERIFY(!s.outputFolder.isEmpty());
         // The default calibration exists, so Start works without configuration.
@@ -73,7 +73,7 @@ private slots:
         MainWindow restarted;
         QCOMPARE(QString::fromStdString(restarted.settings().codec), QString("GrayCode"));
         QCOMPARE(restarted.settings().triggerDelayMs, 75);
-        QCOMPARE(restarted.settings().direction, CodecDir::Both);
+        QVERIFY(restarted.settings().direction == CodecDir::Both);
         std::unique_ptr<PreferencesDialog> dlg(restarted.createPreferencesDialog());
         QCOMPARE(dlg->findChild<QComboBox*>("codecCombo")->currentData().toString(),
                  QString("GrayCode"));
