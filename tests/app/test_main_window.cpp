@@ -6,6 +6,7 @@
 #include <QtTest>
 
 #include <QAction>
+#include <QDir>
 #include <QLabel>
 
 #include <algorithm>
@@ -191,6 +192,30 @@ private slots:
                 }
             }
         QCOMPARE(k, fromPly.size());
+    }
+
+    void saveFramesAndReconstructFromFolder() {
+        FramePtr frames = window_->pipeline()->latestSequence();
+        QVERIFY(frames);
+        const QString dir = apptest::scratchDir() + "/sequence";
+        window_->setPathHook([&](const QString&, const QString&, bool folder) {
+            return folder ? dir : QString();
+        });
+        trigger("actionSaveFrameSequence");
+        QCOMPARE(QDir(dir).entryList({"frameSeq_*.bmp"}, QDir::Files).size(),
+                 int(frames->frames.size()));
+
+        const long before = window_->cloudsReceived();
+        const int validBefore = window_->lastCloud()->display->validPoints;
+        trigger("actionReconstructFolder");
+        window_->setPathHook({});
+        QVERIFY(apptest::waitForClouds(*window_, before, 1, 30000));
+        QVERIFY(apptest::waitFor([&] { return !window_->pipeline()->isActive(); }, 5000));
+        QCOMPARE(window_->pipeline()->runningThreads(), 0);
+        // The same scene from a saved sequence: about as many points as live (noise differs).
+        const int valid = window_->lastCloud()->display->validPoints;
+        QVERIFY2(std::abs(valid - validBefore) < 0.03 * validBefore,
+                 qPrintable(QString("%1 vs %2").arg(valid).arg(validBefore)));
     }
 
     void hammeringStartStopNeitherCrashesNorLeaks() {
