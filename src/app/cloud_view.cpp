@@ -111,6 +111,7 @@ struct CloudView::Impl {
     QString rendererName;
     bool software = false;
     double lastRenderMs = 0;
+    double setupMs = 0;  // building the VTK arrays and rendering, before the paint
     double projectorOrigin[3] = {0, 0, 0};
 
     void applyColouring() {
@@ -195,10 +196,10 @@ CloudView::CloudView(QWidget* parent) : QWidget(parent), impl_(std::make_unique<
     };
     d.widget->onPainted = [this](double ms) {
         Impl& d = *impl_;
-        d.lastRenderMs = ms;
         if (d.cloudPending) {
             d.cloudPending = false;
-            emit cloudDisplayed(ms);
+            d.lastRenderMs = d.setupMs + ms;
+            emit cloudDisplayed(d.lastRenderMs);
         }
     };
     resetView();
@@ -208,6 +209,7 @@ CloudView::~CloudView() = default;
 
 void CloudView::setCloud(std::shared_ptr<const DisplayCloud> cloud) {
     Impl& d = *impl_;
+    const auto t0 = std::chrono::steady_clock::now();
     d.cloud = std::move(cloud);
     const vtkIdType n = d.cloud ? static_cast<vtkIdType>(d.cloud->size()) : 0;
 
@@ -258,6 +260,8 @@ void CloudView::setCloud(std::shared_ptr<const DisplayCloud> cloud) {
     }
     d.cloudPending = true;
     d.window->Render();
+    d.setupMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 std::shared_ptr<const DisplayCloud> CloudView::cloud() const { return impl_->cloud; }
