@@ -15,6 +15,7 @@
 #include <QVTKOpenGLNativeWidget.h>
 #include <vtkActor.h>
 #include <vtkAxesActor.h>
+#include <vtkBillboardTextActor3D.h>
 #include <vtkCamera.h>
 #include <vtkCaptionActor2D.h>
 #include <vtkCellArray.h>
@@ -74,9 +75,10 @@ vtkSmartPointer<vtkAxesActor> makeAxes(const char* name, double length, bool lab
     axes->SetCylinderRadius(0.02);
     axes->SetConeRadius(0.3);
     if (labels) {
-        axes->SetXAxisLabelText((std::string(name) + " x").c_str());
-        axes->SetYAxisLabelText((std::string(name) + " y").c_str());
-        axes->SetZAxisLabelText((std::string(name) + " z").c_str());
+        (void)name;
+        axes->SetXAxisLabelText("x");
+        axes->SetYAxisLabelText("y");
+        axes->SetZAxisLabelText("z");
         for (vtkCaptionActor2D* c :
              {axes->GetXAxisCaptionActor2D(), axes->GetYAxisCaptionActor2D(),
               axes->GetZAxisCaptionActor2D()}) {
@@ -104,6 +106,7 @@ struct CloudView::Impl {
     vtkNew<vtkLookupTable> depthLut;
     vtkNew<vtkTextActor> caption;
     vtkSmartPointer<vtkAxesActor> cameraAxes, projectorAxes;
+    vtkNew<vtkBillboardTextActor3D> cameraLabel, projectorLabel;
     std::shared_ptr<const DisplayCloud> cloud;
     bool colorByDepth = false;
     bool viewFitted = false;
@@ -174,6 +177,16 @@ CloudView::CloudView(QWidget* parent) : QWidget(parent), impl_(std::make_unique<
     d.renderer->AddActor(d.cameraAxes);
     d.renderer->AddActor(d.projectorAxes);
     d.projectorAxes->VisibilityOff();
+    for (vtkBillboardTextActor3D* label : {d.cameraLabel.Get(), d.projectorLabel.Get()}) {
+        label->GetTextProperty()->SetFontSize(14);
+        label->GetTextProperty()->SetColor(1.0, 0.85, 0.3);
+        label->GetTextProperty()->SetJustificationToCentered();
+        d.renderer->AddActor(label);
+    }
+    d.cameraLabel->SetInput("camera");
+    d.cameraLabel->SetPosition(0, -12, 0);
+    d.projectorLabel->SetInput("projector");
+    d.projectorLabel->VisibilityOff();
 
     d.caption->GetTextProperty()->SetFontSize(14);
     d.caption->GetTextProperty()->SetColor(0.85, 0.85, 0.85);
@@ -280,6 +293,8 @@ void CloudView::setRig(const CalibrationData& c) {
     }
     d.projectorAxes->SetUserMatrix(m);
     d.projectorAxes->SetVisibility(cv::norm(c.Tp) > 0 ? 1 : 0);
+    d.projectorLabel->SetPosition(o[0], o[1] - 12, o[2]);
+    d.projectorLabel->SetVisibility(cv::norm(c.Tp) > 0 ? 1 : 0);
     d.window->Render();
 }
 
@@ -300,26 +315,28 @@ QImage CloudView::grabImage() { return impl_->widget->grabFramebuffer(); }
 void CloudView::resetView() {
     Impl& d = *impl_;
     vtkCamera* cam = d.renderer->GetActiveCamera();
-    cam->SetPosition(0, 0, -1);
-    cam->SetFocalPoint(0, 0, 0);
-    cam->SetViewUp(0, -1, 0);
-    double b[6] = {-60, 60, -60, 60, -10, 60};  // both frames when there is no cloud
-    for (int i = 0; i < 3; ++i) {
-        b[2 * i] = std::min(b[2 * i], d.projectorOrigin[i] - 60);
-        b[2 * i + 1] = std::max(b[2 * i + 1], d.projectorOrigin[i] + 60);
-    }
+    cam->SetViewUp(0, -1, 0);  // image convention: y down
+    cam->SetViewAngle(30.0);
+    // What to fit: the cloud when there is one, else both coordinate frames.
+    double b[6] = {-60, 60, -60, 60, 0, 60};
     if (d.cloud && d.cloud->size() > 0) {
-        double cb[6];
-        d.polyData->GetBounds(cb);
+        d.polyData->GetBounds(b);
+    } else {
         for (int i = 0; i < 3; ++i) {
-            b[2 * i] = std::min(b[2 * i], cb[2 * i]);
-            b[2 * i + 1] = std::max(b[2 * i + 1], cb[2 * i + 1]);
+            b[2 * i] = std::min(b[2 * i], d.projectorOrigin[i] - 60);
+            b[2 * i + 1] = std::max(b[2 * i + 1], d.projectorOrigin[i] + 60);
         }
-        // Aim at the cloud's centre but keep the view along the optical axis.
-        cam->SetFocalPoint(0.5 * (cb[0] + cb[1]), 0.5 * (cb[2] + cb[3]), 0.5 * (cb[4] + cb[5]));
-        cam->SetPosition(0.5 * (cb[0] + cb[1]), 0.5 * (cb[2] + cb[3]), 0.5 * (cb[4] + cb[5]) - 1);
     }
-    d.renderer->ResetCamera(b);
+    // Look along the camera's optical axis from behind the box's near face, far enough
+    // back that its x/y extent fills about 85 % of the view.
+    const double cx = 0.5 * (b[0] + b[1]), cy = 0.5 * (b[2] + b[3]), cz = 0.5 * (b[4] + b[5]);
+    const double hx = std::max(1.0, 0.5 * (b[1] - b[0])), hy = std::max(1.0, 0.5 * (b[3] - b[2]));
+    const double aspect =
+        d.widget->height() > 0 ? double(d.widget->width()) / d.widget->height() : 4.0 / 3.0;
+    const double t = std::tan(0.5 * 30.0 * M_PI / 180.0);
+    const double distance = std::max(hy, hx / aspect) / t / 0.85;
+    cam->SetFocalPoint(cx, cy, cz);
+    cam->SetPosition(cx, cy, b[4] - distance);
     d.renderer->ResetCameraClippingRange();
     d.window->Render();
 }

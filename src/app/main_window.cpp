@@ -1,5 +1,6 @@
 #include "app/main_window.h"
 
+#include <algorithm>
 #include <filesystem>
 
 #include <QAction>
@@ -47,6 +48,8 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), store_(openSettin
     setWindowTitle(tr("SLStudio"));
     setWindowIcon(icon("slstudio"));
     clock_.start();
+    displayTimer_.setSingleShot(true);
+    connect(&displayTimer_, &QTimer::timeout, this, &MainWindow::displayPending);
 
     // The log panel goes first so that warnings about stored settings reach it.
     log_ = new LogPanel;
@@ -89,13 +92,13 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), store_(openSettin
     });
     connect(view_, &CloudView::rendererKnown, this, [this](const QString& name, bool software) {
         const int limit = settings_.maxDisplayPoints > 0 ? settings_.maxDisplayPoints
-                                                         : (software ? 120000 : 2000000);
+                                                         : (software ? 100000 : 2000000);
         pipeline_->setDisplayLimit(limit);
         logInfo("View: OpenGL renderer " + name.toStdString() + "; drawing at most " +
                 std::to_string(limit) + " points per cloud");
     });
     pipeline_->setDisplayLimit(settings_.maxDisplayPoints > 0 ? settings_.maxDisplayPoints
-                                                              : 120000);
+                                                              : 100000);
 
     restoreGeometry(store_->value("geometry/mainwindow").toByteArray());
     restoreState(store_->value("state/mainwindow").toByteArray());
@@ -315,10 +318,24 @@ void MainWindow::onCloudReady() {
     ++cloudsReceived_;
     arrivals_.push_back(clock_.elapsed());
     while (arrivals_.size() > 10) arrivals_.pop_front();
-    if (settings_.updateClouds) view_->setCloud(cloud->display);
+    if (settings_.updateClouds) {
+        pendingDisplay_ = cloud;
+        if (!displayTimer_.isActive())
+            displayTimer_.start(int(std::max<qint64>(0, nextDisplayAt_ - clock_.elapsed())));
+    }
     updateStatus();
     if (!action("actionSavePointCloud")->isEnabled()) updateActions();
     emit cloudReceived();
+}
+
+void MainWindow::displayPending() {
+    CloudPtr cloud = std::move(pendingDisplay_);
+    pendingDisplay_.reset();
+    if (!cloud || !settings_.updateClouds) return;
+    const qint64 t0 = clock_.elapsed();
+    view_->setCloud(cloud->display);  // renders synchronously
+    const qint64 cost = clock_.elapsed() - t0;
+    nextDisplayAt_ = clock_.elapsed() + std::min<qint64>(3 * cost, 2000);
 }
 
 void MainWindow::onScanPreview() {

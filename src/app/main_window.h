@@ -9,6 +9,7 @@
 
 #include <QElapsedTimer>
 #include <QMainWindow>
+#include <QTimer>
 
 #include "app/app_settings.h"
 #include "app/payloads.h"
@@ -83,6 +84,7 @@ private:
     void buildMenus();
     void updateActions();
     void onCloudReady();
+    void displayPending();
     void onScanPreview();
     void onDecodedPreview();
     void updateStatus();
@@ -114,6 +116,13 @@ private:
     std::deque<qint64> arrivals_;  // ms since clock_ started
     QElapsedTimer clock_;
     double lastRenderMs_ = 0;
+    // Display throttle: the newest cloud waits here until the view may draw again. On a
+    // software rasteriser drawing competes with the workers for the CPU, so the view keeps
+    // its share of the time to about a quarter: after a draw that took t ms the next one
+    // starts no earlier than 3 t ms later.
+    CloudPtr pendingDisplay_;
+    QTimer displayTimer_;
+    qint64 nextDisplayAt_ = 0;
     bool projectorNeedsUpload_ = false;
     bool uploading_ = false;
 };

@@ -2,6 +2,9 @@
 
 #include <filesystem>
 
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <QDateTime>
 #include <QDir>
 #include <QFileInfo>
@@ -61,6 +64,21 @@ int Pipeline::runningThreads() const {
 FramePtr Pipeline::latestSequence() const {
     std::lock_guard<std::mutex> lock(latestMutex_);
     return latestSequence_;
+}
+
+std::vector<long> Pipeline::workerThreadIds() const {
+    std::lock_guard<std::mutex> lock(latestMutex_);
+    return threadIds_;
+}
+
+void Pipeline::watch(QThread* thread) {
+    connect(thread, &QThread::started, this,
+            [this] {
+                const long tid = static_cast<long>(::syscall(SYS_gettid));
+                std::lock_guard<std::mutex> lock(latestMutex_);
+                threadIds_.push_back(tid);
+            },
+            Qt::DirectConnection);
 }
 
 CalibrationData Pipeline::calibration() const { return calibration_; }
@@ -126,6 +144,12 @@ bool Pipeline::setUp(const AppSettings& settings, const QString& calibrationPath
     connect(triangulator_, &TriangulatorWorker::inputFinished, this,
             [this, gen] { onDrained(gen); }, Qt::QueuedConnection);
 
+    {
+        std::lock_guard<std::mutex> lock(latestMutex_);
+        threadIds_.clear();
+    }
+    watch(decodeThread_);
+    watch(triangulateThread_);
     decodeThread_->start();
     triangulateThread_->start();
     return true;
@@ -160,6 +184,7 @@ bool Pipeline::start(const AppSettings& settings, QString* error) {
     connect(scan_, &ScanWorker::finished, this, [this, gen] { onScanFinished(gen); },
             Qt::QueuedConnection);
 
+    watch(scanThread_);
     scanThread_->start(QThread::HighPriority);
     QMetaObject::invokeMethod(scan_, &ScanWorker::run, Qt::QueuedConnection);
     state_ = State::Scanning;

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <memory>
 #include <mutex>
+#include <vector>
 
 #include <QObject>
 #include <QPointer>
@@ -52,6 +53,10 @@ public:
     // Threads of this pipeline that are still running (0 after stop()).
     int runningThreads() const;
 
+    // Kernel thread ids of the worker threads of the current or last run (for checking
+    // that they really ended).
+    std::vector<long> workerThreadIds() const;
+
     // GUI side: the newest items (null if none is waiting).
     CloudPtr takeCloud() { return cloudBox_.take().value_or(nullptr); }
     ScanPreviewPtr takeScanPreview() { return scanBox_.take().value_or(nullptr); }
@@ -86,6 +91,7 @@ private:
     bool setUp(const AppSettings& settings, const QString& calibrationPath, QString* error);
     void joinAll();
     void postCloud(CloudPtr c);
+    void watch(QThread* thread);
 
     State state_ = State::Idle;
     unsigned generation_ = 0;
@@ -103,6 +109,7 @@ private:
     LatestMailbox<DecodedPreviewPtr> decodedBox_;
     mutable std::mutex latestMutex_;
     FramePtr latestSequence_;
+    std::vector<long> threadIds_;
     CalibrationData calibration_;
     std::atomic<int> displayLimit_{150000};
     long droppedSequences_ = 0;

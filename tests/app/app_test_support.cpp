@@ -7,6 +7,7 @@
 #include <QCoreApplication>
 #include <QDir>
 #include <QElapsedTimer>
+#include <QFileInfo>
 #include <QSettings>
 #include <QTemporaryDir>
 #include <QThread>
@@ -44,6 +45,12 @@ int processThreads() {
     while (std::getline(status, line))
         if (line.rfind("Threads:", 0) == 0) return std::stoi(line.substr(8));
     return -1;
+}
+
+int aliveThreads(const std::vector<long>& tids) {
+    int n = 0;
+    for (long tid : tids) n += QFileInfo::exists(QString("/proc/self/task/%1").arg(tid)) ? 1 : 0;
+    return n;
 }
 
 bool waitFor(const std::function<bool()>& done, int timeoutMs) {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <vector>
 
 #include <QString>
 
@@ -19,6 +20,8 @@ void prepareEnvironment(const char* suiteName);
 QString scratchDir();
 // Threads of this process right now (from /proc/self/status).
 int processThreads();
+// How many of the kernel thread ids `tids` still exist in this process.
+int aliveThreads(const std::vector<long>& tids);
 // Processes events until `done` returns true or `timeoutMs` passes; returns done().
 bool waitFor(const std::function<bool()>& done, int timeoutMs);
 // Waits until `window` has received `count` more clouds than `since`.

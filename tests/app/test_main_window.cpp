@@ -97,13 +97,15 @@ private slots:
     }
 
     void startShowsCloudsOfTheVirtualScene() {
-        const int threadsBefore = apptest::processThreads();
         std::vector<CloudPtr> clouds;
         auto conn = connect(window_.get(), &MainWindow::cloudReceived, this,
                             [&] { clouds.push_back(window_->lastCloud()); });
         trigger("actionStart");
         QVERIFY(window_->pipeline()->isActive());
         QCOMPARE(window_->pipeline()->runningThreads(), 3);
+        QVERIFY(apptest::waitFor([&] { return window_->pipeline()->workerThreadIds().size() == 3; }, 2000));
+        const std::vector<long> workers = window_->pipeline()->workerThreadIds();
+        QCOMPARE(apptest::aliveThreads(workers), 3);
         QVERIFY(!window_->action("actionStart")->isEnabled());
         QVERIFY(window_->action("actionStop")->isEnabled());
         QVERIFY2(apptest::waitFor([&] { return clouds.size() >= 3; }, 60000),
@@ -139,8 +141,10 @@ private slots:
         QVERIFY(!window_->pipeline()->isActive());
         QCOMPARE(window_->pipeline()->runningThreads(), 0);
         QVERIFY(window_->action("actionStart")->isEnabled());
-        // The three worker threads are gone from the process (others may come and go).
-        QVERIFY(apptest::waitFor([&] { return apptest::processThreads() <= threadsBefore; }, 3000));
+        // The three worker threads are gone from the process. Others (OpenCV's pool, the
+        // GL driver's) are created once on first use: what is left now is the baseline.
+        QVERIFY(apptest::waitFor([&] { return apptest::aliveThreads(workers) == 0; }, 1000));
+        QTest::qWait(200);
         baselineThreads_ = apptest::processThreads();
 
         // Panels were fed.
@@ -228,6 +232,10 @@ private slots:
             window_->stopScan();
             QVERIFY(!window_->pipeline()->isActive());
             QCOMPARE(window_->pipeline()->runningThreads(), 0);
+            // QThread::wait() returns as the thread function ends; the kernel thread is
+            // gone a moment later.
+            const std::vector<long> tids = window_->pipeline()->workerThreadIds();
+            QVERIFY(apptest::waitFor([&] { return apptest::aliveThreads(tids) == 0; }, 1000));
         }
         QVERIFY2(apptest::waitFor([&] { return apptest::processThreads() <= baselineThreads_; }, 3000),
                  qPrintable(QString("threads %1, baseline %2")
