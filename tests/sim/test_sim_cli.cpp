@@ -123,3 +123,27 @@ TEST(SimCli, BadInputsGiveExitCodesAndNamedFiles) {
     EXPECT_EQ(test::runCommand(cli() + " evaluate --help", &log), 0);
     EXPECT_NE(log.find("completeness"), std::string::npos);
 }
+
+TEST(SimCli, AccuracyWritesATableRowPerCodecAndDirection) {
+    const std::string dir = test::makeTempDir("acccli");
+    const std::string md = dir + "/sub/accuracy.md";
+    std::string log;
+    ASSERT_EQ(test::runCommand(cli() + " accuracy --codec PhaseShift2x3 --repeat 1 --scene " +
+                                   writeScene(dir) + " --out " + md,
+                               &log),
+              0)
+        << log;
+    std::ifstream in(md);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (const char* row : {"| PhaseShift2x3 | h | 6 |", "| PhaseShift2x3 | v | 6 |",
+                            "| PhaseShift2x3 | both | 12 |", "## Plane at 500 mm"})
+        EXPECT_NE(text.find(row), std::string::npos) << row << "\n" << text;
+    // The plane row (the last table) with realistic noise: sub-millimetre RMS, complete.
+    const auto last = text.rfind("| PhaseShift2x3 | h | 6 | ");
+    ASSERT_NE(last, std::string::npos);
+    const double rms = std::stod(text.substr(last + std::string("| PhaseShift2x3 | h | 6 | ").size()));
+    EXPECT_GT(rms, 0.0);
+    EXPECT_LT(rms, 0.5);
+    EXPECT_FALSE(fs::exists(md + ".tmp"));
+    EXPECT_EQ(test::runCommand(cli() + " accuracy --codec NoSuchCodec", &log), 2);
+}

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <mutex>
 
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -145,6 +146,51 @@ GroundTruth GroundTruth::load(const std::string& dir) {
 
 // ---- the scanner -------------------------------------------------------------------------
 
+namespace {
+
+struct RayTable {
+    std::vector<cv::Vec3d> rays;
+    std::vector<std::uint8_t> hasRay;
+};
+
+std::shared_ptr<const RayTable> cameraRays(const cv::Matx33d& K, const Distortion& k, int w,
+                                           int h) {
+    struct Entry {
+        cv::Matx33d K;
+        Distortion k;
+        int w, h;
+        std::shared_ptr<const RayTable> table;
+    };
+    static std::mutex mutex;
+    static std::vector<Entry> cache;  // the two most recent cameras
+    {
+        std::lock_guard<std::mutex> lock(mutex);
+        for (const Entry& e : cache)
+            if (e.w == w && e.h == h && e.K == K && e.k == k) return e.table;
+    }
+    auto t = std::make_shared<RayTable>();
+    const size_t n = static_cast<size_t>(w) * h;
+    t->rays.resize(n);
+    t->hasRay.assign(n, 0);
+    cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& r) {
+        for (int y = r.start; y < r.end; ++y)
+            for (int x = 0; x < w; ++x) {
+                cv::Vec3d d;
+                if (pixelToRay(K, k, {double(x), double(y)}, d)) {
+                    t->rays[size_t(y) * w + x] = d;
+                    t->hasRay[size_t(y) * w + x] = 1;
+                }
+            }
+    });
+    std::lock_guard<std::mutex> lock(mutex);
+    cache.insert(cache.begin(), Entry{K, k, w, h, t});
+    if (cache.size() > 2) cache.pop_back();
+    return t;
+}
+
+}  // namespace
+
+
 struct VirtualScanner::Impl {
     VirtualRig rig;
     Scene scene;
@@ -173,19 +219,11 @@ void VirtualScanner::Impl::precompute() {
     const int W = c.screenResX, H = c.screenResY;
     const size_t n = static_cast<size_t>(w) * h;
 
-    // Rays on the raw (distorted) grid, one per pixel centre.
-    std::vector<cv::Vec3d> rays(n);
-    std::vector<std::uint8_t> hasRay(n, 0);
-    cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& r) {
-        for (int y = r.start; y < r.end; ++y)
-            for (int x = 0; x < w; ++x) {
-                cv::Vec3d d;
-                if (pixelToRay(c.Kc, c.kc, {double(x), double(y)}, d)) {
-                    rays[size_t(y) * w + x] = d;
-                    hasRay[size_t(y) * w + x] = 1;
-                }
-            }
-    });
+    // Rays on the raw (distorted) grid, one per pixel centre (shared between scanners of
+    // the same camera: calibration sets render many scenes with one rig).
+    const std::shared_ptr<const RayTable> table = cameraRays(c.Kc, c.kc, w, h);
+    const std::vector<cv::Vec3d>& rays = table->rays;
+    const std::vector<std::uint8_t>& hasRay = table->hasRay;
 
     gt.xyz.create(h, w, CV_32FC3);
     gt.depth.create(h, w, CV_32F);
