@@ -51,6 +51,13 @@ int runSimulate(const Args& args) {
     if (!info->supports(dir))
         throw UsageError{"codec '" + codec + "' does not support direction '" + toString(dir) + "'"};
 
+    // Fail before the (slow) geometry pass when the output cannot be written.
+    std::error_code ec;
+    fs::create_directories(out, ec);
+    if (!fs::is_directory(out, ec)) {
+        std::cerr << "slstudio-cli simulate: cannot create the output folder '" << out << "'\n";
+        return kOutputFailed;
+    }
     const auto t0 = std::chrono::steady_clock::now();
     sim::VirtualRig rig = args.has("rig") ? sim::VirtualRig::load(args.get("rig"))
                                           : sim::VirtualRig::loadDefault();
@@ -67,12 +74,6 @@ int runSimulate(const Args& args) {
     const FrameSequence frames = scanner.renderSequence(codec, dir);
     const auto t2 = std::chrono::steady_clock::now();
 
-    std::error_code ec;
-    fs::create_directories(out, ec);
-    if (!fs::is_directory(out, ec)) {
-        std::cerr << "slstudio-cli simulate: cannot create the output folder '" << out << "'\n";
-        return kOutputFailed;
-    }
     try {
         writeFrameSequence(out, frames);
         scanner.rig().save(out);  // calibration.xml + rig.yml

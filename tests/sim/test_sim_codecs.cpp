@@ -22,29 +22,35 @@ struct ScanResult {
     DepthErrorStats stats;
 };
 
-ScanResult scan(const VirtualScanner& s, const std::string& codec, CodecDir dir) {
+Triangulator makeTriangulator(const VirtualScanner& s) {
+    TriangulatorOptions opt;
+    opt.correctProjectorDistortion = true;  // the default rig's projector has distortion
+    return Triangulator(s.rig().calibration, opt);
+}
+
+ScanResult scan(const VirtualScanner& s, const std::string& codec, CodecDir dir,
+                const Triangulator& t) {
     const CodecParams p{s.projectorSize().width, s.projectorSize().height, dir};
     const auto decoder = CodecRegistry::instance().createDecoder(codec, p);
     ScanResult r;
     r.maps = decoder->decode(s.renderSequence(codec, dir));
-    TriangulatorOptions opt;
-    opt.correctProjectorDistortion = true;
-    r.cloud = Triangulator(s.rig().calibration, opt).triangulate(r.maps);
+    r.cloud = t.triangulate(r.maps);
     r.stats = evaluateOrganised(r.cloud.xyz, s.groundTruth());
     return r;
 }
 
+ScanResult scan(const VirtualScanner& s, const std::string& codec, CodecDir dir) {
+    return scan(s, codec, dir, makeTriangulator(s));
+}
+
 // Depth change per projector column at each lit pixel, from the ground truth itself:
 // triangulate up = true up +- 0.5 px.
-double rmsDepthPerColumn(const VirtualScanner& s) {
+double rmsDepthPerColumn(const VirtualScanner& s, const Triangulator& t) {
     const GroundTruth& gt = s.groundTruth();
     DecodedMaps a, b;
     a.mask = b.mask = gt.mask;
     a.up = gt.up - 0.5;
     b.up = gt.up + 0.5;
-    TriangulatorOptions opt;
-    opt.correctProjectorDistortion = true;
-    const Triangulator t(s.rig().calibration, opt);
     const PointCloud ca = t.triangulate(a), cb = t.triangulate(b);
     double sum = 0;
     int n = 0;
@@ -83,10 +89,11 @@ TEST(SimCodecs, PhaseShift2x3PlaneAt500mmIsWithin50Microns) {
 
 TEST(SimCodecs, GrayCodeIsWithinItsQuantisation) {
     const VirtualScanner s(noiseFreeRig(), planeScene(500));
-    const ScanResult r = scan(s, "GrayCode", CodecDir::Horizontal);
+    const Triangulator t = makeTriangulator(s);
+    const ScanResult r = scan(s, "GrayCode", CodecDir::Horizontal, t);
     // The original pattern set leaves out the lowest bit: levels are 2 projector columns
     // apart, so a correct decode is never more than 1 column off. Its depth equivalent:
-    const double perColumn = rmsDepthPerColumn(s);
+    const double perColumn = rmsDepthPerColumn(s, t);
     ASSERT_GT(perColumn, 0.1);
     EXPECT_GT(r.stats.completeness, 95.0);
     EXPECT_LE(r.stats.rmsMm, 1.0 * perColumn);

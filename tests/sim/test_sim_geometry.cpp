@@ -149,58 +149,67 @@ TEST(SimGeometry, ProjectorShadowsAreExactlyTheConstructedOnes) {
     const VirtualScanner scanner(rig, s);
     const GroundTruth& gt = scanner.groundTruth();
     const sl::CalibrationData& cal = rig.calibration;
-    int wallShadow = 0, sphereShadow = 0, compared = 0, skipped = 0;
+    // Project every hit point into the projector with OpenCV, in one call.
+    std::vector<cv::Point3d> inProj;
+    std::vector<cv::Point> pix;
     for (int y = 0; y < gt.xyz.rows; ++y)
         for (int x = 0; x < gt.xyz.cols; ++x) {
-            const int surf = gt.surface.at<int>(y, x);
-            if (surf < 0) {
+            if (gt.surface.at<int>(y, x) < 0) {
                 ASSERT_EQ(gt.shadow.at<uchar>(y, x), 0);
                 ASSERT_EQ(gt.mask.at<uchar>(y, x), 0);
                 continue;
             }
             const cv::Vec3f pf = gt.xyz.at<cv::Vec3f>(y, x);
-            const cv::Vec3d X(pf[0], pf[1], pf[2]);
-            // Outside the projector image counts as unlit too.
-            const cv::Vec3d q = cal.Rp * X + cal.Tp;
-            std::vector<cv::Point3d> in{cv::Point3d(q[0], q[1], q[2])};
-            std::vector<cv::Point2d> uv;
-            cv::projectPoints(in, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), cv::Mat(cal.Kp),
-                              cv::Mat(cal.kp), uv);
-            const double m = 1e-3;  // stay clear of the image border by a hair
-            if (std::abs(uv[0].x + 0.5) < m || std::abs(uv[0].x - (cal.screenResX - 0.5)) < m ||
-                std::abs(uv[0].y + 0.5) < m || std::abs(uv[0].y - (cal.screenResY - 0.5)) < m) {
+            const cv::Vec3d q = cal.Rp * cv::Vec3d(pf[0], pf[1], pf[2]) + cal.Tp;
+            inProj.emplace_back(q[0], q[1], q[2]);
+            pix.emplace_back(x, y);
+        }
+    std::vector<cv::Point2d> uvs;
+    cv::projectPoints(inProj, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), cv::Mat(cal.Kp),
+                      cv::Mat(cal.kp), uvs);
+    int wallShadow = 0, sphereShadow = 0, compared = 0, skipped = 0;
+    for (size_t i = 0; i < pix.size(); ++i) {
+        const int x = pix[i].x, y = pix[i].y;
+        const int surf = gt.surface.at<int>(y, x);
+        const cv::Vec3f pf = gt.xyz.at<cv::Vec3f>(y, x);
+        const cv::Vec3d X(pf[0], pf[1], pf[2]);
+        const cv::Point2d uv = uvs[i];
+        // Outside the projector image counts as unlit too; stay clear of its border by a hair.
+        const double m = 1e-3;
+        if (std::abs(uv.x + 0.5) < m || std::abs(uv.x - (cal.screenResX - 0.5)) < m ||
+            std::abs(uv.y + 0.5) < m || std::abs(uv.y - (cal.screenResY - 0.5)) < m) {
+            ++skipped;
+            continue;
+        }
+        const bool inside = uv.x >= -0.5 && uv.x <= cal.screenResX - 0.5 && uv.y >= -0.5 &&
+                            uv.y <= cal.screenResY - 0.5;
+        bool shadow;
+        if (surf == 0) {
+            // Distance from the sphere centre to the segment X -> C.
+            const cv::Vec3d d = C - X;
+            const double t = std::clamp((centre - X).dot(d) / d.dot(d), 0.0, 1.0);
+            const double dist = cv::norm(X + t * d - centre);
+            if (std::abs(dist - r) < 1e-4) {
                 ++skipped;
                 continue;
             }
-            const bool inside = uv[0].x >= -0.5 && uv[0].x <= cal.screenResX - 0.5 &&
-                                uv[0].y >= -0.5 && uv[0].y <= cal.screenResY - 0.5;
-            bool shadow;
-            if (surf == 0) {
-                // Distance from the sphere centre to the segment X -> C.
-                const cv::Vec3d d = C - X;
-                const double t = std::clamp((centre - X).dot(d) / d.dot(d), 0.0, 1.0);
-                const double dist = cv::norm(X + t * d - centre);
-                if (std::abs(dist - r) < 1e-4) {
-                    ++skipped;
-                    continue;
-                }
-                shadow = dist < r;
-                wallShadow += shadow;
-            } else {
-                const cv::Vec3d n = cv::normalize(X - centre);
-                const double cosI = n.dot(cv::normalize(C - X));
-                if (std::abs(cosI) < 1e-6) {
-                    ++skipped;
-                    continue;
-                }
-                shadow = cosI < 0;
-                sphereShadow += shadow;
+            shadow = dist < r;
+            wallShadow += shadow;
+        } else {
+            const cv::Vec3d n = cv::normalize(X - centre);
+            const double cosI = n.dot(cv::normalize(C - X));
+            if (std::abs(cosI) < 1e-6) {
+                ++skipped;
+                continue;
             }
-            shadow = shadow || !inside;
-            ++compared;
-            ASSERT_EQ(gt.shadow.at<uchar>(y, x) != 0, shadow) << "pixel " << x << "," << y;
-            ASSERT_EQ(gt.mask.at<uchar>(y, x) != 0, !shadow) << "pixel " << x << "," << y;
+            shadow = cosI < 0;
+            sphereShadow += shadow;
         }
+        shadow = shadow || !inside;
+        ++compared;
+        ASSERT_EQ(gt.shadow.at<uchar>(y, x) != 0, shadow) << "pixel " << x << "," << y;
+        ASSERT_EQ(gt.mask.at<uchar>(y, x) != 0, !shadow) << "pixel " << x << "," << y;
+    }
     EXPECT_GT(wallShadow, 2000);
     EXPECT_GT(sphereShadow, 500);
     EXPECT_LT(skipped, 50);
