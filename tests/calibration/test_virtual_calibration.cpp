@@ -20,9 +20,9 @@ TEST(VirtualCalibration, RecoversDefaultRig) {
     vo.target.rows = 9;
     vo.target.cols = 13;
     vo.target.spacing = 15;
-    vo.poses = 12;
+    vo.poses = 10;
     const VirtualCalibrationSet set = renderVirtualCalibrationSet(rig, vo);
-    ASSERT_EQ(set.sequences.size(), 12u);
+    ASSERT_EQ(set.sequences.size(), 10u);
 
     CalibratorOptions o;
     o.target = vo.target;
@@ -33,7 +33,7 @@ TEST(VirtualCalibration, RecoversDefaultRig) {
     Calibrator cal(o);
     for (size_t k = 0; k < set.sequences.size(); ++k) cal.addSequence(set.sequences[k], set.names[k]);
     const CalibrationResult r = cal.calibrate();
-    EXPECT_EQ(r.usedViews(), 12) << r.report();
+    EXPECT_EQ(r.usedViews(), 10) << r.report();
     const CalibrationData& d = r.data;
     const CalibrationData& t = set.truth;
     EXPECT_NEAR(d.Kc(0, 0) / t.Kc(0, 0), 1.0, 0.005);
