@@ -23,7 +23,7 @@ inline const std::map<std::string, Tolerance>& tolerances() {
         {"FastRatio", {2.2, 6.0}},             // 8-bit ramp: one level = 3.6 px
         {"PhaseShift3FastWrap", {0.5, 1.5}},   // one period
         {"PhaseShift2p1", {0.6, 2.0}},         // one period, two samples
-        {"PhaseShift3Unwrap", {0.12, 0.4}},    // 4 periods: quantisation-limited
+        {"PhaseShift3Unwrap", {0.12, 0.4, 0.99}},  // 4 periods; the outer pixel ring is dropped
         {"PhaseShiftModulated", {0.05, 0.2}},
         {"PhaseShiftMicro", {0.05, 0.2}},
         {"GrayCodeInverse", {0.15, 0.55}},    // sub-pixel edges; run ends keep the integer code

@@ -27,7 +27,7 @@ TEST_P(RoundTrip, DecodesIdealFramesToTheTrueProjectorCoordinate) {
     ASSERT_EQ(maps.mask.size(), view.u.size());
     ASSERT_EQ(maps.shading.size(), view.u.size());
     const double total = double(view.u.rows) * view.u.cols;
-    if (dir == CodecDir::Both || tol.singleAxisCompleteness >= 1.0)
+    if (tol.singleAxisCompleteness >= 1.0 || (dir == CodecDir::Both && name == "PhaseShiftDescatter"))
         EXPECT_EQ(cv::countNonZero(maps.mask), total) << name << ": the ideal mask must be complete";
     else
         EXPECT_GE(cv::countNonZero(maps.mask) / total, tol.singleAxisCompleteness) << name;

@@ -87,21 +87,15 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     cv::Mat codes(size, CV_16U);
     // Pass 1: bits, Gray decoding, contrast and mask (row-parallel, vectorised kernels).
     kernels::forRows(h, [&](int r0, int r1) {
-        std::vector<uint8_t> low(w), high(w), weak(w);
+        std::vector<uint8_t> high(w), weak(w);
         for (int y = r0; y < r1; ++y) {
             uint16_t* code = codes.ptr<uint16_t>(y);
             std::fill(code, code + w, uint16_t(0));
             std::fill(high.begin(), high.end(), uint8_t(0));
             std::fill(weak.begin(), weak.end(), uint8_t(0));
-            for (int p = 0; p < bits; ++p) {
-                const uchar *P = frames[2 * p].ptr<uchar>(y), *N = frames[2 * p + 1].ptr<uchar>(y);
-                std::fill(low.begin(), low.end(), uint8_t(255));
-                kernels::bitPlaneRow(P, N, w, code, low.data());
-                for (int x = 0; x < w; ++x) {
-                    weak[x] += low[x] < kMinContrast;
-                    high[x] = std::max(high[x], low[x]);
-                }
-            }
+            for (int p = 0; p < bits; ++p)
+                kernels::bitPlanePairRow(frames[2 * p].ptr<uchar>(y), frames[2 * p + 1].ptr<uchar>(y), w,
+                                         kMinContrast, code, weak.data(), high.data());
             kernels::grayDecodeRow(code, w);
             uchar* m = out.mask.ptr<uchar>(y);
             uchar* sh = out.shading.ptr<uchar>(y);

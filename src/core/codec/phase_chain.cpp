@@ -52,6 +52,7 @@ AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& 
                     kernels::toShadingRow(amp, opt.shadingScale, n, out.shading.ptr<uchar>(y));
                 }
             }
+            kernels::maskEdgeRow(coord, static_cast<float>(axis.length), n, mask);
             if (opt.maskSaturated) kernels::saturationMaskRow(maxAll.data(), n, mask);
         }
     });

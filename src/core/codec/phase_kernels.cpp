@@ -44,33 +44,54 @@ StepWeights StepWeights::fromShifts(const std::vector<double>& deltas) {
     return w;
 }
 
+namespace {
+// One fused pass per frame: S, C (always), mean and max (when asked for).
+template <bool kMean, bool kMax>
+inline void accumulateFused(const uchar* const* rows, const StepWeights& w, int n, float* __restrict S,
+                            float* __restrict C, float* __restrict mean, uchar* __restrict maxOut) {
+    const int N = w.size();
+    {
+        const uchar* __restrict r = rows[0];
+        const float ck = w.c[0], sk = w.s[0], ak = w.a[0];
+        for (int i = 0; i < n; ++i) {
+            const float v = r[i];
+            S[i] = sk * v;
+            C[i] = ck * v;
+        }
+        if (kMean)
+            for (int i = 0; i < n; ++i) mean[i] = ak * r[i];
+        if (kMax) std::copy(r, r + n, maxOut);
+    }
+    for (int k = 1; k < N; ++k) {
+        const uchar* __restrict r = rows[k];
+        const float ck = w.c[k], sk = w.s[k], ak = w.a[k];
+        for (int i = 0; i < n; ++i) {
+            const float v = r[i];
+            S[i] += sk * v;
+            C[i] += ck * v;
+        }
+        if (kMean)
+            for (int i = 0; i < n; ++i) mean[i] += ak * r[i];
+        if (kMax)
+            for (int i = 0; i < n; ++i) maxOut[i] = std::max(maxOut[i], r[i]);
+    }
+}
+}  // namespace
+
 SL_KERNEL_CLONES
 void accumulateRow(const uchar* const* rows, const StepWeights& w, int n, float* S, float* C,
                    float* mean, uchar* maxOut) {
-    const int N = w.size();
-    for (int k = 0; k < N; ++k) {
-        const uchar* r = rows[k];
-        const float ck = w.c[k], sk = w.s[k], ak = w.a[k];
-        if (k == 0) {
-            if (S)
-                for (int i = 0; i < n; ++i) S[i] = sk * r[i];
-            if (C)
-                for (int i = 0; i < n; ++i) C[i] = ck * r[i];
-            if (mean)
-                for (int i = 0; i < n; ++i) mean[i] = ak * r[i];
-            if (maxOut)
-                for (int i = 0; i < n; ++i) maxOut[i] = r[i];
-        } else {
-            if (S)
-                for (int i = 0; i < n; ++i) S[i] += sk * r[i];
-            if (C)
-                for (int i = 0; i < n; ++i) C[i] += ck * r[i];
-            if (mean)
-                for (int i = 0; i < n; ++i) mean[i] += ak * r[i];
-            if (maxOut)
-                for (int i = 0; i < n; ++i) maxOut[i] = std::max(maxOut[i], r[i]);
-        }
+    // S and C are always wanted by callers; scratch keeps the kernel branch-free otherwise.
+    thread_local std::vector<float> scratch;
+    if (!S || !C) {
+        scratch.resize(2 * static_cast<size_t>(n));
+        if (!S) S = scratch.data();
+        if (!C) C = scratch.data() + n;
     }
+    if (mean && maxOut) accumulateFused<true, true>(rows, w, n, S, C, mean, maxOut);
+    else if (mean) accumulateFused<true, false>(rows, w, n, S, C, mean, maxOut);
+    else if (maxOut) accumulateFused<false, true>(rows, w, n, S, C, mean, maxOut);
+    else accumulateFused<false, false>(rows, w, n, S, C, mean, maxOut);
 }
 
 SL_KERNEL_CLONES
@@ -93,6 +114,11 @@ void unwrapRow(const float* phase, const float* coarse, float period, int maxK, 
         out[i] = (f + k) * period;
         mask[i] = ok ? mask[i] : 0;
     }
+}
+
+void maskEdgeRow(const float* coord, float length, int n, uchar* mask) {
+    const float edge = length - 0.5f;
+    for (int i = 0; i < n; ++i) mask[i] = coord[i] < edge ? mask[i] : 0;
 }
 
 void thresholdMaskRow(const float* value, float threshold, int n, uchar* mask) {
@@ -119,6 +145,19 @@ void bitPlaneRow(const uchar* frame, const uchar* reference, int n, uint16_t* co
         code[i] = static_cast<uint16_t>((code[i] << 1) | (d > 0 ? 1 : 0));
         const int ad = d < 0 ? -d : d;
         if (minContrast) minContrast[i] = static_cast<uint8_t>(std::min<int>(minContrast[i], ad));
+    }
+}
+
+SL_KERNEL_CLONES
+void bitPlanePairRow(const uchar* __restrict frame, const uchar* __restrict inverse, int n, int threshold,
+                     uint16_t* __restrict code, uint8_t* __restrict weak, uint8_t* __restrict strongest) {
+    for (int i = 0; i < n; ++i) {
+        const int a = frame[i], b = inverse[i];
+        const int hi = a > b ? a : b, lo = a > b ? b : a;
+        const int ad = hi - lo;
+        code[i] = static_cast<uint16_t>((code[i] << 1) | (a > b ? 1 : 0));
+        weak[i] = static_cast<uint8_t>(weak[i] + (ad < threshold ? 1 : 0));
+        strongest[i] = static_cast<uint8_t>(strongest[i] > ad ? strongest[i] : ad);
     }
 }
 

@@ -83,6 +83,11 @@ void phaseRow(const float* S, const float* C, float ampScale, int n, float* phas
 void unwrapRow(const float* phase, const float* coarse, float period, int maxK, int n, float* out,
                uchar* mask);
 
+// Projector pixels cover [−0.5, L − 0.5). A periodic code reads the left half of pixel 0 as
+// L − 0.5 … L, where noise near the right edge also lands: such values are ambiguous, so
+// mask &= (coord < L − 0.5).
+void maskEdgeRow(const float* coord, float length, int n, uchar* mask);
+
 // mask &= (value > threshold).
 void thresholdMaskRow(const float* value, float threshold, int n, uchar* mask);
 // mask &= (maxSample < 255): a clipped sample biases the phase, so such pixels are dropped.
@@ -103,6 +108,10 @@ inline uint32_t grayDecode(uint32_t g) {
 // code = (code << 1) | (frame > reference), and contrast = min(contrast, |frame − reference|).
 void bitPlaneRow(const uchar* frame, const uchar* reference, int n, uint16_t* code,
                  uint8_t* minContrast);
+// code = (code << 1) | (frame > inverse); weak += (|frame − inverse| < threshold);
+// strongest = max(strongest, |frame − inverse|). For codes with inverse patterns.
+void bitPlanePairRow(const uchar* frame, const uchar* inverse, int n, int threshold, uint16_t* code,
+                     uint8_t* weak, uint8_t* strongest);
 // Same with a float reference (e.g. the mean of a phase-shift group).
 void bitPlaneRowF(const uchar* frame, const float* reference, int n, uint16_t* code);
 void grayDecodeRow(uint16_t* code, int n);

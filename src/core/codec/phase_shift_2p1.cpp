@@ -23,6 +23,29 @@ cv::Mat PhaseShift2p1Encoder::axisPattern(int k, const CodecAxis& a) const {
     return cv::Mat(5, 5, CV_8U, cv::Scalar(128));
 }
 
+namespace {
+SL_KERNEL_CLONES
+void row2p1(const uchar* __restrict p1, const uchar* __restrict p2, const uchar* __restrict p3, int n,
+            float delta, float scale, float* __restrict u, uchar* __restrict m, uchar* __restrict sh) {
+    for (int x = 0; x < n; ++x) {
+        const float i3 = p3[x];
+        float c = p1[x] - i3, s = p2[x] - i3;
+        // One fixed-point step: the offset depends on the gain, i.e. on B itself.
+        const float off = delta * std::sqrt(c * c + s * s);
+        c -= off;
+        s -= off;
+        const float b = std::sqrt(c * c + s * s);
+        u[x] = kernels::atan2p(s, c) * scale;
+        const float sv = 2.0f * i3;
+        sh[x] = static_cast<uchar>(sv > 255.0f ? 255.0f : sv);
+        // The original required 80 < 2·I3 < 254, which masks everything under ambient light;
+        // the intent is "not dark, not clipped": the sinusoid's peak I3 + B stays below 255.
+        const bool ok = (b > 10.0f) & (i3 + b < 254.0f) & (p1[x] < 255) & (p2[x] < 255);
+        m[x] = ok ? 255 : 0;
+    }
+}
+}  // namespace
+
 AxisMaps PhaseShift2p1Decoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
     const cv::Size size = frames[0].size();
     AxisMaps out;
@@ -38,23 +61,8 @@ AxisMaps PhaseShift2p1Decoder::decodeAxis(const cv::Mat* frames, const CodecAxis
                         *p3 = frames[2].ptr<uchar>(y);
             float* u = out.coord.ptr<float>(y);
             uchar *m = out.mask.ptr<uchar>(y), *sh = out.shading.ptr<uchar>(y);
-            for (int x = 0; x < size.width; ++x) {
-                const float i3 = p3[x];
-                float c = p1[x] - i3, s = p2[x] - i3;
-                // One fixed-point step: the offset depends on the gain, i.e. on B itself.
-                const float b0 = std::sqrt(c * c + s * s);
-                const float off = delta * b0;
-                c -= off;
-                s -= off;
-                const float b = std::sqrt(c * c + s * s);
-                u[x] = kernels::atan2p(s, c) * scale;
-                const float sv = 2.0f * i3;
-                sh[x] = static_cast<uchar>(sv > 255 ? 255 : sv);
-                // The original required 80 < 2·I3 < 254, which masks everything under ambient light;
-                // the intent is "not dark, not clipped": the sinusoid's peak I3 + B stays below 255.
-                const bool ok = b > 10 && i3 + b < 254 && p1[x] < 255 && p2[x] < 255;
-                m[x] = ok ? 255 : 0;
-            }
+            row2p1(p1, p2, p3, size.width, delta, scale, u, m, sh);
+            kernels::maskEdgeRow(u, float(a.length), size.width, m);
         }
     });
     return out;

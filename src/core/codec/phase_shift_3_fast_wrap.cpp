@@ -65,7 +65,7 @@ AxisMaps PhaseShift3FastWrapDecoder::decodeAxis(const cv::Mat* frames, const Cod
                 theta = theta >= 6.2831853f ? theta - 6.2831853f : theta;
                 u[x] = theta * scale;
                 sh[x] = static_cast<uchar>(mx);
-                m[x] = (mx > 15 && mx < 255 && range > 10) ? 255 : 0;
+                m[x] = (mx > 15 && mx < 255 && range > 10 && u[x] < a.length - 0.5f) ? 255 : 0;
             }
         }
     });

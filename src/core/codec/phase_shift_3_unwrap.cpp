@@ -18,7 +18,8 @@ void PhaseShift3UnwrapDecoder::setReference(cv::Point pixel, double coordinate, 
 }
 
 namespace {
-inline float wrapPi(float d) { return d - kernels::kTwoPi * kernels::roundNearest(d / kernels::kTwoPi); }
+// Phases are handled in cycles (φ/2π) so wrapping is a plain rounding.
+inline float wrapHalf(float d) { return d - kernels::roundNearest(d); }
 }  // namespace
 
 AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
@@ -30,12 +31,19 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     // "absolute" group here; the coordinate is φ·p/2π).
     AxisMaps m = decodePhaseChain(frames, {{0, kernels::StepWeights::uniform(3), period}}, a, o);
     const int w = m.coord.cols, h = m.coord.rows, P = w * h;
-    cv::Mat phase = m.coord * (kernels::kTwoPi / period);  // back to radians
+    cv::Mat phase;
+    m.coord.convertTo(phase, CV_32F, 1.0 / period);  // cycles in [0, 1)
     const float* ph = phase.ptr<float>();
+    // The outermost pixel ring is dropped, so every valid pixel has four in-image neighbours
+    // and the fill needs no bounds checks.
+    m.mask.row(0).setTo(0);
+    m.mask.row(h - 1).setTo(0);
+    m.mask.col(0).setTo(0);
+    m.mask.col(w - 1).setTo(0);
     const uchar* valid = m.mask.ptr<uchar>();
 
-    // Quality: largest wrapped difference to a valid 4-neighbour (radians, lower is better).
-    cv::Mat quality(h, w, CV_32F, cv::Scalar(kernels::kPi));
+    // Quality: largest wrapped difference to a valid 4-neighbour (cycles, lower is better).
+    cv::Mat quality(h, w, CV_32F, cv::Scalar(0.5));
     kernels::forRows(h, [&](int r0, int r1) {
         for (int y = r0; y < r1; ++y) {
             float* q = quality.ptr<float>(y);
@@ -44,20 +52,19 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
                 if (!valid[i]) continue;
                 float worst = -1;
                 auto look = [&](int j) {
-                    if (valid[j]) worst = std::max(worst, std::abs(wrapPi(ph[i] - ph[j])));
+                    if (valid[j]) worst = std::max(worst, std::abs(wrapHalf(ph[i] - ph[j])));
                 };
                 if (x > 0) look(i - 1);
                 if (x + 1 < w) look(i + 1);
                 if (y > 0) look(i - w);
                 if (y + 1 < h) look(i + w);
-                q[x] = worst < 0 ? kernels::kPi : worst;
+                q[x] = worst < 0 ? 0.5f : worst;
             }
         }
     });
     cv::Scalar mean, sd;
     cv::meanStdDev(quality, mean, sd, m.mask);
-    const float levels[4] = {float(mean[0]), float(mean[0] + sd[0]), float(mean[0] + 2 * sd[0]),
-                             kernels::kPi};
+    const float levels[4] = {float(mean[0]), float(mean[0] + sd[0]), float(mean[0] + 2 * sd[0]), 0.5f};
     auto levelOf = [&](float q) { return q <= levels[0] ? 0 : q <= levels[1] ? 1 : q <= levels[2] ? 2 : 3; };
 
     // Seed: best smoothed quality among valid pixels.
@@ -89,7 +96,7 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     const float* qp = quality.ptr<float>();
     // A mixed pixel on a depth edge sits halfway between the two phases; π/4 per step keeps the
     // fill from crossing an edge in two half steps (smooth surfaces change far less per pixel).
-    const float maxStep = kernels::kPi / 4;
+    const float maxStep = 0.125f;  // π/4 in cycles
     if (best < 1e8) {
         std::vector<int> queue;
         queue.reserve(P);
@@ -101,17 +108,16 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         for (int level = 0; level < 4; ++level) {
             for (const auto& [j, from] : deferred[level]) {
                 if (st[j] != 2) continue;
-                U[j] = U[from] + wrapPi(ph[j] - ph[from]);
+                U[j] = U[from] + wrapHalf(ph[j] - ph[from]);
                 st[j] = 1;
                 queue.push_back(j);
             }
             deferred[level].clear();
             for (size_t head = 0; head < queue.size(); ++head) {
                 const int i = queue[head];
-                const int x = i % w, y = i / w;
                 auto visit = [&](int j) {
                     if (!valid[j] || st[j]) return;
-                    const float d = wrapPi(ph[j] - ph[i]);
+                    const float d = wrapHalf(ph[j] - ph[i]);
                     if (std::abs(d) > maxStep) return;
                     const int l = levelOf(qp[j]);
                     if (l <= level) {
@@ -123,23 +129,28 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
                         deferred[l].emplace_back(j, i);
                     }
                 };
-                if (x > 0) visit(i - 1);
-                if (x + 1 < w) visit(i + 1);
-                if (y > 0) visit(i - w);
-                if (y + 1 < h) visit(i + w);
+                visit(i - 1);
+                visit(i + 1);
+                visit(i - w);
+                visit(i + w);
             }
             queue.clear();
         }
     }
     // Period offset k: coordinate = (U/2π + k)·p.
-    long counts[64] = {0};
-    const int kMin = -32;
+    // hist[b]: pixels whose unwrapped cycle count floors to b; offset k puts b + k in [0, 4).
+    long hist[128] = {0};
     for (int i = 0; i < P; ++i) {
         if (st[i] != 1) continue;
-        const int base = static_cast<int>(std::floor(U[i] / kernels::kTwoPi));
-        // U/2π + k in [0, 4) for k in [-base, 4 - base - 1]
-        for (int k = -base; k < PhaseShift3UnwrapEncoder::kPeriods - base; ++k)
-            if (k - kMin >= 0 && k - kMin < 64) ++counts[k - kMin];
+        const int b = static_cast<int>(std::floor(U[i])) + 64;
+        if (b >= 0 && b < 128) ++hist[b];
+    }
+    long counts[64] = {0};
+    const int kMin = -32;
+    for (int c = 0; c < 64; ++c) {
+        const int k = c + kMin;
+        for (int b = -k; b < PhaseShift3UnwrapEncoder::kPeriods - k; ++b)
+            if (b + 64 >= 0 && b + 64 < 128) counts[c] += hist[b + 64];
     }
     int bestK = 0;
     long bestCount = -1;
@@ -150,12 +161,12 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         if (p.x < 0 || st[p.y * w + p.x] != 1)
             throw CodecError("PhaseShift3Unwrap: the reference pixel (" + std::to_string(ref->pixel.x) + ", " +
                              std::to_string(ref->pixel.y) + ") has no valid pixel within 5 px");
-        const double f = U[p.y * w + p.x] / kernels::kTwoPi;
+        const double f = U[p.y * w + p.x];
         bestK = static_cast<int>(std::lround(ref->coordinate / period - f));
     }
     for (int i = 0; i < P; ++i) {
         if (st[i] == 1) {
-            m.coord.ptr<float>()[i] = static_cast<float>((U[i] / kernels::kTwoPi + bestK) * period);
+            m.coord.ptr<float>()[i] = static_cast<float>((U[i] + bestK) * period);
         } else {
             m.mask.ptr<uchar>()[i] = 0;
         }

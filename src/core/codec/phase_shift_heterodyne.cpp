@@ -72,6 +72,7 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
             float* u = out.coord.ptr<float>(y);
             kernels::unwrapRow(b12, coord, L / beat12, beat12 - 1, n, tmp, m);
             kernels::unwrapRow(ph[0], tmp, L / per[0], per[0] - 1, n, u, m);
+            kernels::maskEdgeRow(u, L, n, m);
             (void)beat23;
             kernels::saturationMaskRow(mxAll.data(), n, m);
         }

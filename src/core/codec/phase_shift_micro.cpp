@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/codec/phase_kernels.h"
+#include "core/error.h"
 
 namespace sl {
 
@@ -29,6 +30,9 @@ MicroTables makeTables(int L) {
     MicroTables t;
     t.K = static_cast<int>(std::ceil(L / p[0]));
     t.Kpad = (t.K + 7) / 8 * 8;
+    if (t.Kpad > 32)
+        throw CodecError("PhaseShiftMicro: axis of " + std::to_string(L) +
+                         " px needs more than 32 period candidates (at most 2400 px supported)");
     t.T.assign(static_cast<size_t>(kBins) * 9 * t.Kpad, 0.0f);
     t.half.assign(static_cast<size_t>(kBins) * t.Kpad, 1e6f);
     for (int b = 0; b < kBins; ++b) {
@@ -49,6 +53,81 @@ MicroTables makeTables(int L) {
 }
 }  // namespace
 
+namespace {
+// Scores all candidates of one pixel; returns the best index and its squared distance / 9.
+// KP is the padded candidate count (compile-time, so the loops vectorise fully).
+template <int KP>
+inline int bestCandidate(const float* v, const float* T, const float* H, int K, float& dist) {
+    float sc[KP];
+    for (int k = 0; k < KP; ++k) sc[k] = -H[k];
+    for (int i = 0; i < 9; ++i) {
+        const float vi = v[i];
+        const float* Ti = T + i * KP;
+        for (int k = 0; k < KP; ++k) sc[k] += vi * Ti[k];
+    }
+    // Arg-max in lanes of 8 (element-wise selects vectorise; a scalar reduction does not).
+    float m8[8];
+    int i8[8];
+    for (int j = 0; j < 8; ++j) m8[j] = sc[j], i8[j] = j;
+    for (int b = 8; b < KP; b += 8)
+        for (int j = 0; j < 8; ++j) {
+            const bool g = sc[b + j] > m8[j];
+            m8[j] = g ? sc[b + j] : m8[j];
+            i8[j] = g ? b + j : i8[j];
+        }
+    float m = m8[0];
+    int best = i8[0];
+    for (int j = 1; j < 8; ++j)
+        if (m8[j] > m) m = m8[j], best = i8[j];
+    (void)K;
+    float vv = 0;
+    for (int i = 0; i < 9; ++i) vv += v[i] * v[i];
+    dist = (vv - 2.0f * m) / 9.0f;
+    return best;
+}
+
+struct MicroRowArgs {
+    const uchar* const* I;
+    const float *A, *B, *phase;
+    const MicroTables* tab;
+    float binScale, p0, length;
+    float* u;
+    uchar* m;
+    const uchar* mx;
+};
+
+SL_KERNEL_CLONES
+void microRow(const MicroRowArgs& a, int n) {
+    static const float sign[9] = {-1, 1, -1, 1, -1, 1, -1, 1, -1};
+    const MicroTables& tab = *a.tab;
+    for (int x = 0; x < n; ++x) {
+        uchar peak = a.mx[x];
+        for (int k = 3; k < 12; ++k) peak = std::max(peak, a.I[k][x]);
+        const float b = a.B[x];
+        if (!(2 * b > 20.0f) || peak == 255) {
+            a.m[x] = 0;
+            a.u[x] = 0;
+            continue;
+        }
+        float v[9];
+        const float inv = 1.0f / b;
+        for (int i = 0; i < 9; ++i) v[i] = sign[i] * (a.I[3 + i][x] - a.A[x]) * inv;
+        int bin = static_cast<int>(a.phase[x] * a.binScale);
+        bin = bin < 0 ? 0 : (bin >= kBins ? kBins - 1 : bin);
+        const float* T = tab.T.data() + static_cast<size_t>(bin) * 9 * tab.Kpad;
+        const float* H = tab.half.data() + static_cast<size_t>(bin) * tab.Kpad;
+        float dist;
+        const int best = tab.Kpad == 32 ? bestCandidate<32>(v, T, H, tab.K, dist)
+                         : tab.Kpad == 24 ? bestCandidate<24>(v, T, H, tab.K, dist)
+                         : tab.Kpad == 16 ? bestCandidate<16>(v, T, H, tab.K, dist)
+                                          : bestCandidate<8>(v, T, H, tab.K, dist);
+        const float coord = (a.phase[x] / kernels::kTwoPi + best) * a.p0;
+        a.u[x] = coord;
+        a.m[x] = (dist < 0.1f && coord < a.length) ? 255 : 0;
+    }
+}
+}  // namespace
+
 AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
     const MicroTables tab = makeTables(a.length);
     const double p0 = PhaseShiftMicroEncoder::kPitches[0];
@@ -61,12 +140,10 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     out.mask.create(size, CV_8U);
     out.shading.create(size, CV_8U);
     const float binScale = kBins / kernels::kTwoPi;
-    const float sign[9] = {-1, 1, -1, 1, -1, 1, -1, 1, -1};  // frame 3+i shows -cos for odd pitch index
     kernels::forRows(size.height, [&](int r0, int r1) {
         kernels::RowScratch s(5, n);
         float *S = s.row(0), *C = s.row(1), *A = s.row(2), *phase = s.row(3), *B = s.row(4);
-        std::vector<uchar> mx(n), mx2(n);
-        std::vector<float> score(tab.Kpad);
+        std::vector<uchar> mx(n);
         for (int y = r0; y < r1; ++y) {
             const uchar* I[12];
             for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(y);
@@ -76,42 +153,9 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
             uchar* m = out.mask.ptr<uchar>(y);
             uchar* sh = out.shading.ptr<uchar>(y);
             kernels::toShadingRow(B, 2.0f, n, sh);
-            for (int x = 0; x < n; ++x) {
-                uchar peak = mx[x];
-                for (int k = 3; k < 12; ++k) peak = std::max(peak, I[k][x]);
-                const float b = B[x];
-                if (!(2 * b > 20.0f) || peak == 255) {
-                    m[x] = 0;
-                    u[x] = 0;
-                    continue;
-                }
-                float v[9];
-                float vv = 0;
-                const float inv = 1.0f / b;
-                for (int i = 0; i < 9; ++i) {
-                    v[i] = sign[i] * (I[3 + i][x] - A[x]) * inv;
-                    vv += v[i] * v[i];
-                }
-                int bin = static_cast<int>(phase[x] * binScale);
-                bin = bin < 0 ? 0 : (bin >= kBins ? kBins - 1 : bin);
-                const float* T = tab.T.data() + static_cast<size_t>(bin) * 9 * tab.Kpad;
-                const float* H = tab.half.data() + static_cast<size_t>(bin) * tab.Kpad;
-                float* sc = score.data();
-                for (int k = 0; k < tab.Kpad; ++k) sc[k] = -H[k];
-                for (int i = 0; i < 9; ++i) {
-                    const float vi = v[i];
-                    const float* Ti = T + i * tab.Kpad;
-                    for (int k = 0; k < tab.Kpad; ++k) sc[k] += vi * Ti[k];
-                }
-                int best = 0;
-                for (int k = 1; k < tab.K; ++k)
-                    if (sc[k] > sc[best]) best = k;
-                // Squared distance between measurement and the best candidate, per pitch.
-                const float dist = (vv - 2.0f * sc[best]) / 9.0f;
-                const float coord = static_cast<float>((phase[x] / kernels::kTwoPi + best) * p0);
-                u[x] = coord;
-                m[x] = (dist < 0.1f && coord < a.length) ? 255 : 0;
-            }
+            MicroRowArgs args{I, A, B, phase, &tab, binScale, float(p0), float(a.length), u, m, mx.data()};
+            microRow(args, n);
+            kernels::maskEdgeRow(u, float(a.length), n, m);
         }
     });
     return out;

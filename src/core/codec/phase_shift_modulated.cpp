@@ -113,6 +113,7 @@ DecodedMaps PhaseShiftModulatedDecoder::decode(const FrameSequence& frames) cons
                 for (int i = 0; i < n; ++i) coarse[i] = cphase[i] * scale;
                 float* coord = axis == 0 ? out.up.ptr<float>(y) : out.vp.ptr<float>(y);
                 kernels::unwrapRow(phase, coarse, float(double(L) / periods), periods - 1, n, coord, mask);
+                kernels::maskEdgeRow(coord, float(L), n, mask);
                 // The carrier-free sinusoid has amplitude B_D = 3/4 of the frames' modulation
                 // times ½ (the other carrier's mean); the original's shading = sat8(|F1|·2/3) = B_D.
                 kernels::thresholdMaskRow(amp, 20.0f, n, mask);

@@ -24,6 +24,7 @@ void phaseCue3Row(const uchar* __restrict f0, const uchar* __restrict f1,
                   float scale, float minShading, float maxResidual, float* __restrict coord,
                   uchar* __restrict mask, uchar* __restrict shading) {
     const float invTwoPi = 1.f / kTwoPi;
+    const float extent = scale * kTwoPi * periods;
     for (int x = 0; x < n; ++x) {
         const float i0 = f0[x], i1 = f1[x], i2 = f2[x];
         const float a = 2.f * i0 - i1 - i2, b = kSqrt3 * (i1 - i2);
@@ -38,8 +39,12 @@ void phaseCue3Row(const uchar* __restrict f0, const uchar* __restrict f1,
         // The cue wraps at the screen edge: P = periods there means period 0.
         const int pIdx = pRound >= static_cast<int>(periods) ? pRound - static_cast<int>(periods)
                                                              : pRound;
-        coord[x] = (phiF + kTwoPi * static_cast<float>(pIdx)) * scale;
-        const bool ok = (mag > minShading) & (residual < maxResidual) & (pIdx >= 0);
+        // Pixels cover [-0.5, extent - 0.5): values at or above extent - 0.5 are the left half
+        // of pixel 0 or noise at the right edge, i.e. ambiguous, and are masked.
+        const float c = (phiF + kTwoPi * static_cast<float>(pIdx)) * scale;
+        coord[x] = c;
+        const bool ok = (mag > minShading) & (residual < maxResidual) & (pIdx >= 0) &
+                        (c < extent - 0.5f);
         mask[x] = ok ? 255 : 0;
         shading[x] = static_cast<uchar>(mag > 255.f ? 255.f : mag + 0.5f);
     }
@@ -49,12 +54,14 @@ SL_SIMD_CLONES
 void phase3Row(const uchar* __restrict f0, const uchar* __restrict f1, const uchar* __restrict f2,
                int n, float scale, float minShading, float* __restrict coord,
                uchar* __restrict mask, uchar* __restrict shading) {
+    const float extent = scale * kTwoPi;
     for (int x = 0; x < n; ++x) {
         const float i0 = f0[x], i1 = f1[x], i2 = f2[x];
         const float a = 2.f * i0 - i1 - i2, b = kSqrt3 * (i1 - i2);
         const float mag = std::sqrt(a * a + b * b);
-        coord[x] = atan2p(b, a) * scale;
-        mask[x] = mag > minShading ? 255 : 0;
+        const float c = atan2p(b, a) * scale;
+        coord[x] = c;
+        mask[x] = (mag > minShading) & (c < extent - 0.5f) ? 255 : 0;
         shading[x] = static_cast<uchar>(mag > 255.f ? 255.f : mag + 0.5f);
     }
 }
