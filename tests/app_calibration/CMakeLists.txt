@@ -20,3 +20,14 @@ target_link_libraries(test_app_calibration PRIVATE ${SL_CALIBRATION_DIALOG_LIB} 
   Qt5::Widgets Qt5::Test)
 add_test(NAME app_calibration_dialog COMMAND test_app_calibration)
 set_tests_properties(app_calibration_dialog PROPERTIES LABELS "gui;e2e" TIMEOUT 300)
+
+# The main window's "Perform calibration" action opens the dialog and a saved calibration
+# becomes the application's calibration (needs the application's test support and OpenGL).
+if(TARGET slapptestsupport)
+  add_executable(test_app_calibration_main_window test_main_window_calibration.cpp)
+  set_target_properties(test_app_calibration_main_window PROPERTIES AUTOMOC ON)
+  target_link_libraries(test_app_calibration_main_window PRIVATE slapptestsupport sltestsupport)
+  add_test(NAME app_calibration_main_window COMMAND test_app_calibration_main_window)
+  set_tests_properties(app_calibration_main_window PROPERTIES LABELS "app;gui" TIMEOUT 180
+    ENVIRONMENT "QT_QPA_PLATFORM=xcb")
+endif()
