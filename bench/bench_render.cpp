@@ -1,9 +1,9 @@
 // Virtual scanner speed: one 1280x1024 camera frame of the default scene for a projector
 // pattern (sample + shade + noise + quantise), with all cores and with one; the one-off
 // per-scene geometry precomputation; and a whole PhaseShift2x3 sequence.
-#include <memory>
-
 #include <benchmark/benchmark.h>
+
+#include <memory>
 #include <opencv2/core/utility.hpp>
 
 #include "core/sim/virtual_scanner.h"
@@ -42,14 +42,23 @@ void renderFrame(benchmark::State& state, int threads, bool noise, double defocu
     }
     mut.setNoise(true);
     cv::setNumThreads(saved);
-    state.counters["Mpx/s"] = benchmark::Counter(double(out.total()) * state.iterations(),
-                                                 benchmark::Counter::kIsRate, benchmark::Counter::kIs1000);
+    state.counters["Mpx/s"] =
+        benchmark::Counter(double(out.total()) * state.iterations(), benchmark::Counter::kIsRate,
+                           benchmark::Counter::kIs1000);
 }
 
-void BM_RenderFrame(benchmark::State& st) { renderFrame(st, cv::getNumberOfCPUs(), true, 0); }
-void BM_RenderFrame_1Thread(benchmark::State& st) { renderFrame(st, 1, true, 0); }
-void BM_RenderFrame_NoNoise(benchmark::State& st) { renderFrame(st, cv::getNumberOfCPUs(), false, 0); }
-void BM_RenderFrame_Defocus(benchmark::State& st) { renderFrame(st, cv::getNumberOfCPUs(), true, 0.7); }
+void BM_RenderFrame(benchmark::State& st) {
+    renderFrame(st, cv::getNumberOfCPUs(), true, 0);
+}
+void BM_RenderFrame_1Thread(benchmark::State& st) {
+    renderFrame(st, 1, true, 0);
+}
+void BM_RenderFrame_NoNoise(benchmark::State& st) {
+    renderFrame(st, cv::getNumberOfCPUs(), false, 0);
+}
+void BM_RenderFrame_Defocus(benchmark::State& st) {
+    renderFrame(st, cv::getNumberOfCPUs(), true, 0.7);
+}
 
 void BM_RenderSequence_PhaseShift2x3(benchmark::State& state) {
     const auto& s = scanner();

@@ -51,7 +51,8 @@ int runEvaluate(const Args& args) {
 }  // namespace
 
 SL_CLI_COMMAND(Command{
-    "evaluate", "depth error of a point cloud against simulator ground truth",
+    "evaluate",
+    "depth error of a point cloud against simulator ground truth",
     "usage: slstudio-cli evaluate --cloud FILE --truth DIR [--calibration XML] [--outlier-mm T]\n\n"
     "Compares the cloud FILE (.pcd or .ply) with the ground truth written by 'simulate' in DIR\n"
     "and prints, over the ground-truth-valid pixels: RMS, inlier RMS, mean and 95th-percentile\n"

@@ -3,15 +3,14 @@
 #include <chrono>
 #include <filesystem>
 #include <iostream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "cli/command.h"
 #include "core/codec/codec.h"
 #include "core/error.h"
 #include "core/io/frame_sequence_io.h"
 #include "core/sim/virtual_scanner.h"
-
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 namespace fs = std::filesystem;
 
@@ -49,7 +48,8 @@ int runSimulate(const Args& args) {
     const CodecInfo* info = CodecRegistry::instance().find(codec);
     if (!info) throw UsageError{"unknown codec '" + codec + "' (see 'slstudio-cli codecs')"};
     if (!info->supports(dir))
-        throw UsageError{"codec '" + codec + "' does not support direction '" + toString(dir) + "'"};
+        throw UsageError{"codec '" + codec + "' does not support direction '" + toString(dir) +
+                         "'"};
 
     // Fail before the (slow) geometry pass when the output cannot be written.
     std::error_code ec;
@@ -59,16 +59,16 @@ int runSimulate(const Args& args) {
         return kOutputFailed;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    sim::VirtualRig rig = args.has("rig") ? sim::VirtualRig::load(args.get("rig"))
-                                          : sim::VirtualRig::loadDefault();
+    sim::VirtualRig rig =
+        args.has("rig") ? sim::VirtualRig::load(args.get("rig")) : sim::VirtualRig::loadDefault();
     if (args.has("seed")) {
         const int seed = args.getInt("seed", 1);
         if (seed < 0) throw UsageError{"option --seed expects a non-negative integer"};
         rig.radiometry.seed = static_cast<std::uint64_t>(seed);
     }
     if (!noise.empty()) rig.radiometry.noise = noise == "on";
-    sim::Scene scene = args.has("scene") ? sim::Scene::load(args.get("scene"))
-                                         : sim::Scene::loadDefault();
+    sim::Scene scene =
+        args.has("scene") ? sim::Scene::load(args.get("scene")) : sim::Scene::loadDefault();
     const sim::VirtualScanner scanner(std::move(rig), std::move(scene));
     const auto t1 = std::chrono::steady_clock::now();
     const FrameSequence frames = scanner.renderSequence(codec, dir);
@@ -87,14 +87,13 @@ int runSimulate(const Args& args) {
     }
     const double setupMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
     const double renderMs = std::chrono::duration<double, std::milli>(t2 - t1).count();
-    std::cout << "codec: " << codec << " (" << toString(dir) << "), " << frames.size()
-              << " frames " << scanner.cameraSize().width << "x" << scanner.cameraSize().height
-              << "\n"
+    std::cout << "codec: " << codec << " (" << toString(dir) << "), " << frames.size() << " frames "
+              << scanner.cameraSize().width << "x" << scanner.cameraSize().height << "\n"
               << "noise: " << (scanner.rig().radiometry.noise ? "on" : "off")
               << ", seed: " << scanner.rig().radiometry.seed << "\n"
               << "ground-truth valid pixels: " << scanner.groundTruth().countValid() << "\n"
-              << "setup: " << static_cast<int>(setupMs) << " ms, render: "
-              << renderMs / frames.size() << " ms/frame\n"
+              << "setup: " << static_cast<int>(setupMs)
+              << " ms, render: " << renderMs / frames.size() << " ms/frame\n"
               << "written to " << out << "\n";
     return kOk;
 }
@@ -102,7 +101,8 @@ int runSimulate(const Args& args) {
 }  // namespace
 
 SL_CLI_COMMAND(Command{
-    "simulate", "render a codec's frames with the virtual scanner, plus ground truth",
+    "simulate",
+    "render a codec's frames with the virtual scanner, plus ground truth",
     "usage: slstudio-cli simulate --out DIR [--rig R] [--scene S] [--codec C] [--dir h|v|both]\n"
     "                             [--seed N] [--noise on|off]\n\n"
     "Renders the frame sequence of codec C (default PhaseShift2x3, direction h) as the virtual\n"

@@ -26,10 +26,13 @@ void CameraFiles::startCapture() {
     next_ = 0;
 }
 
-cv::Size CameraFiles::frameSize() const { return frames_.front().size(); }
+cv::Size CameraFiles::frameSize() const {
+    return frames_.front().size();
+}
 
 std::optional<CameraFrame> CameraFiles::getFrame(std::chrono::milliseconds) {
-    if (!capturing_) throw DeviceError("file camera '" + folder_ + "': getFrame before startCapture");
+    if (!capturing_)
+        throw DeviceError("file camera '" + folder_ + "': getFrame before startCapture");
     CameraFrame f;
     f.flags = next_ == 0 ? 1u : 0u;
     f.image = frames_[next_].clone();

@@ -9,7 +9,7 @@
 namespace sl {
 
 class CameraFiles : public Camera {
-public:
+  public:
     // Reads the folder now. Throws DeviceError naming the folder and the problem.
     explicit CameraFiles(const std::string& folder, TriggerMode mode = TriggerMode::Software);
 
@@ -27,7 +27,7 @@ public:
 
     int numFrames() const { return static_cast<int>(frames_.size()); }
 
-private:
+  private:
     std::string folder_;
     FrameSequence frames_;
     TriggerMode mode_;

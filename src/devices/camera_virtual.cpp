@@ -26,7 +26,9 @@ void CameraVirtual::startCapture() {
     frameIndex_ = 0;
 }
 
-void CameraVirtual::stopCapture() { capturing_ = false; }
+void CameraVirtual::stopCapture() {
+    capturing_ = false;
+}
 
 void CameraVirtual::setSettings(const CameraSettings& s) {
     if (!(s.shutterMs > 0) || s.shutterMs > 1e6)
@@ -36,10 +38,13 @@ void CameraVirtual::setSettings(const CameraSettings& s) {
     settings_ = s;
 }
 
-cv::Size CameraVirtual::frameSize() const { return stage_->scanner()->cameraSize(); }
+cv::Size CameraVirtual::frameSize() const {
+    return stage_->scanner()->cameraSize();
+}
 
 std::optional<CameraFrame> CameraVirtual::getFrame(std::chrono::milliseconds) {
-    if (!capturing_) throw DeviceError("virtual camera '" + id_ + "': getFrame before startCapture");
+    if (!capturing_)
+        throw DeviceError("virtual camera '" + id_ + "': getFrame before startCapture");
     const auto scanner = stage_->scanner();
     sim::CameraRadiometry cam = scanner->rig().radiometry.camera;
     cam.exposureMs = settings_.shutterMs;

@@ -11,7 +11,7 @@
 namespace sl {
 
 class CameraVirtual : public Camera {
-public:
+  public:
     explicit CameraVirtual(const std::string& id = "default",
                            TriggerMode mode = TriggerMode::Software);
 
@@ -31,7 +31,7 @@ public:
 
     std::shared_ptr<sim::VirtualStage> stage() const { return stage_; }
 
-private:
+  private:
     std::string id_;
     std::shared_ptr<sim::VirtualStage> stage_;
     TriggerMode mode_;

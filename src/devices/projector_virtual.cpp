@@ -17,7 +17,9 @@ ProjectorInfo ProjectorVirtual::info() const {
             "Virtual projector " + std::to_string(s.width) + "x" + std::to_string(s.height)};
 }
 
-cv::Size ProjectorVirtual::screenSize() const { return stage_->scanner()->projectorSize(); }
+cv::Size ProjectorVirtual::screenSize() const {
+    return stage_->scanner()->projectorSize();
+}
 
 void ProjectorVirtual::setPatterns(const std::vector<cv::Mat>& patterns) {
     std::vector<cv::Mat> tiled;
@@ -46,7 +48,9 @@ void ProjectorVirtual::displayPattern(int index) {
     stage_->show(patterns_[index]);
 }
 
-void ProjectorVirtual::displayBlack() { stage_->show(cv::Mat::zeros(screenSize(), CV_8U)); }
+void ProjectorVirtual::displayBlack() {
+    stage_->show(cv::Mat::zeros(screenSize(), CV_8U));
+}
 
 void ProjectorVirtual::displayWhite() {
     stage_->show(cv::Mat(screenSize(), CV_8U, cv::Scalar(255)));

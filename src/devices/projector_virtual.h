@@ -10,7 +10,7 @@
 namespace sl {
 
 class ProjectorVirtual : public Projector {
-public:
+  public:
     explicit ProjectorVirtual(const std::string& id = "default");
 
     ProjectorInfo info() const override;
@@ -24,7 +24,7 @@ public:
 
     int numPatterns() const { return static_cast<int>(patterns_.size()); }
 
-private:
+  private:
     std::string id_;
     std::shared_ptr<sim::VirtualStage> stage_;
     std::vector<cv::Mat> patterns_;

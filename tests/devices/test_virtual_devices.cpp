@@ -1,7 +1,7 @@
 // The virtual camera + projector driven through the device interfaces, and the file camera.
-#include <filesystem>
-
 #include <gtest/gtest.h>
+
+#include <filesystem>
 
 #include "core/codec/codec.h"
 #include "core/io/frame_sequence_io.h"
@@ -76,8 +76,8 @@ TEST(VirtualDevices, PairThroughInterfacesMatchesSimulateOutput) {
 
     const std::string out = test::makeTempDir("devsim");
     std::string log;
-    ASSERT_EQ(test::runCommand(test::cliPath() + " simulate --codec PhaseShift2x3 --dir h --out " +
-                                   out, &log),
+    ASSERT_EQ(test::runCommand(
+                  test::cliPath() + " simulate --codec PhaseShift2x3 --dir h --out " + out, &log),
               0)
         << log;
     const FrameSequence written = readFrameSequence(out);
@@ -126,7 +126,7 @@ TEST(VirtualDevices, BadUseGivesDeviceErrors) {
     CameraVirtual cam("plane-test");
     ProjectorVirtual proj("plane-test");
     EXPECT_THROW(cam.getFrame(std::chrono::milliseconds(10)), DeviceError);  // not started
-    EXPECT_THROW(proj.displayPattern(0), DeviceError);                      // nothing uploaded
+    EXPECT_THROW(proj.displayPattern(0), DeviceError);                       // nothing uploaded
     EXPECT_THROW(proj.setPatterns({cv::Mat(2000, 2000, CV_8U, cv::Scalar(0))}), DeviceError);
     EXPECT_THROW(proj.setPatterns({cv::Mat(10, 10, CV_32F, cv::Scalar(0))}), DeviceError);
     proj.setPatterns({cv::Mat(1, 1, CV_8U, cv::Scalar(9))});
@@ -151,7 +151,8 @@ TEST(FileCamera, ReplaysAFolderCyclically) {
     }
     // Restarting begins at the first frame again.
     cam->startCapture();
-    EXPECT_EQ(cv::norm(cam->getFrame(std::chrono::milliseconds(10))->image, frames[0], cv::NORM_INF), 0);
+    EXPECT_EQ(
+        cv::norm(cam->getFrame(std::chrono::milliseconds(10))->image, frames[0], cv::NORM_INF), 0);
 }
 
 TEST(FileCamera, MissingOrEmptyFolderIsAClearError) {
@@ -164,5 +165,6 @@ TEST(FileCamera, MissingOrEmptyFolderIsAClearError) {
     }
     const std::string empty = test::makeTempDir("filecam3");
     EXPECT_THROW(CameraFiles cam(empty), DeviceError);
-    EXPECT_THROW(CameraRegistry::instance().create("files", "", TriggerMode::Software), DeviceError);
+    EXPECT_THROW(CameraRegistry::instance().create("files", "", TriggerMode::Software),
+                 DeviceError);
 }

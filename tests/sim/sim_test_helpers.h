@@ -15,12 +15,14 @@ inline VirtualRig noiseFreeRig() {
 // A fronto-parallel plane at depth z (unbounded), uniform albedo.
 inline Scene planeScene(double z, double albedo = 0.7) {
     Scene s;
-    s.surfaces.push_back(Surface::plane(Pose{cv::Matx33d::eye(), {0, 0, z}}, 0, 0,
-                                        Albedo::uniform(albedo)));
+    s.surfaces.push_back(
+        Surface::plane(Pose{cv::Matx33d::eye(), {0, 0, z}}, 0, 0, Albedo::uniform(albedo)));
     return s;
 }
 
 // Pixels where `m` is non-zero.
-inline int count(const cv::Mat& m) { return cv::countNonZero(m); }
+inline int count(const cv::Mat& m) {
+    return cv::countNonZero(m);
+}
 
 }  // namespace sl::sim::test

@@ -1,8 +1,8 @@
 // `slstudio-cli simulate` and `evaluate`: outputs, figures against a perfect cloud, exit codes.
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
-
-#include <gtest/gtest.h>
 
 #include "core/io/point_cloud_io.h"
 #include "core/sim/virtual_scanner.h"
@@ -12,7 +12,9 @@ namespace fs = std::filesystem;
 using namespace sl;
 
 namespace {
-std::string cli() { return test::cliPath(); }
+std::string cli() {
+    return test::cliPath();
+}
 
 double valueOf(const std::string& report, const std::string& key) {
     const auto p = report.find(key + ": ");
@@ -99,24 +101,26 @@ TEST(SimCli, EvaluateReportsZeroErrorForTheTruthItself) {
 TEST(SimCli, BadInputsGiveExitCodesAndNamedFiles) {
     const std::string dir = test::makeTempDir("badcli");
     std::string log;
-    EXPECT_EQ(test::runCommand(cli() + " simulate --rig " + dir + "/none.yml --out " + dir + "/o",
-                               &log),
-              3);
+    EXPECT_EQ(
+        test::runCommand(cli() + " simulate --rig " + dir + "/none.yml --out " + dir + "/o", &log),
+        3);
     EXPECT_NE(log.find(dir + "/none.yml"), std::string::npos) << log;
     EXPECT_EQ(test::runCommand(cli() + " simulate --scene " + dir + "/none.yml --out " + dir + "/o",
                                &log),
               3);
     EXPECT_NE(log.find("none.yml"), std::string::npos) << log;
     EXPECT_EQ(test::runCommand(cli() + " simulate --dir sideways --out " + dir + "/o", &log), 2);
-    EXPECT_EQ(test::runCommand(cli() + " simulate --codec NoSuchCodec --out " + dir + "/o", &log), 2);
+    EXPECT_EQ(test::runCommand(cli() + " simulate --codec NoSuchCodec --out " + dir + "/o", &log),
+              2);
     EXPECT_EQ(test::runCommand(cli() + " simulate --noise maybe --out " + dir + "/o", &log), 2);
     EXPECT_EQ(test::runCommand(cli() + " simulate", &log), 2);  // --out is required
     std::ofstream(dir + "/file") << "x";
-    EXPECT_EQ(test::runCommand(cli() + " simulate --scene " + writeScene(dir) + " --out " + dir +
-                                   "/file/sub",
-                               &log),
-              4);
-    EXPECT_EQ(test::runCommand(cli() + " evaluate --cloud " + dir + "/c.pcd --truth " + dir, &log), 3);
+    EXPECT_EQ(
+        test::runCommand(
+            cli() + " simulate --scene " + writeScene(dir) + " --out " + dir + "/file/sub", &log),
+        4);
+    EXPECT_EQ(test::runCommand(cli() + " evaluate --cloud " + dir + "/c.pcd --truth " + dir, &log),
+              3);
     EXPECT_NE(log.find("xyz.tiff"), std::string::npos) << log;
     EXPECT_EQ(test::runCommand(cli() + " simulate --help", &log), 0);
     EXPECT_NE(log.find("--noise"), std::string::npos);
@@ -141,7 +145,8 @@ TEST(SimCli, AccuracyWritesATableRowPerCodecAndDirection) {
     // The plane row (the last table) with realistic noise: sub-millimetre RMS, complete.
     const auto last = text.rfind("| PhaseShift2x3 | h | 6 | ");
     ASSERT_NE(last, std::string::npos);
-    const double rms = std::stod(text.substr(last + std::string("| PhaseShift2x3 | h | 6 | ").size()));
+    const double rms =
+        std::stod(text.substr(last + std::string("| PhaseShift2x3 | h | 6 | ").size()));
     EXPECT_GT(rms, 0.0);
     EXPECT_LT(rms, 0.5);
     EXPECT_FALSE(fs::exists(md + ".tmp"));

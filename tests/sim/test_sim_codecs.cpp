@@ -1,8 +1,8 @@
 // Codec accuracy against the simulator's ground truth: render -> decode -> triangulate ->
 // compare with the true depth. Noise-free frames (8-bit quantisation stays).
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <opencv2/core.hpp>
 
 #include "core/codec/codec.h"

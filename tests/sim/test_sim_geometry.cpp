@@ -1,11 +1,11 @@
 // Geometry of the virtual scanner: lens model, ground-truth reprojection into camera and
 // projector (checked with OpenCV's independent projectPoints), exact projector shadows.
-#include <cmath>
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <random>
 
 #include "sim_test_helpers.h"
 
@@ -31,7 +31,8 @@ void reprojectionErrors(const VirtualRig& rig, const GroundTruth& gt, double& ca
         }
     checked = static_cast<int>(pts.size());
     std::vector<cv::Point2d> cam, proj;
-    cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), cv::Mat(c.Kc), cv::Mat(c.kc), cam);
+    cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), cv::Mat(c.Kc), cv::Mat(c.kc),
+                      cam);
     cv::Vec3d rvec;
     cv::Rodrigues(cv::Mat(c.Rp), rvec);
     // projectPoints wants a rotation vector; Rp is orthonormal only to float precision, so

@@ -1,12 +1,12 @@
 // Rig and scene files: the shipped defaults, round trips, mesh formats, and clear errors for
 // missing or malformed input.
+#include <gtest/gtest.h>
+
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-
-#include <gtest/gtest.h>
 
 #include "core/calibration/calibration_data.h"
 #include "sim_test_helpers.h"
@@ -131,8 +131,9 @@ TEST(SimFiles, BadSceneFilesGiveClearErrors) {
     expectError([&] { Scene::load(noPos); }, {noPos, "position"});
 
     const std::string noMesh = dir + "/nomesh.yml";
-    writeText(noMesh, "%YAML:1.0\n---\nsurfaces:\n   - { type: mesh, file: \"absent.ply\", "
-                      "position: [0, 0, 500] }\n");
+    writeText(noMesh,
+              "%YAML:1.0\n---\nsurfaces:\n   - { type: mesh, file: \"absent.ply\", "
+              "position: [0, 0, 500] }\n");
     expectError([&] { Scene::load(noMesh); }, {noMesh, "absent.ply"});
 
     const std::string badMesh = dir + "/bad.ply";
@@ -140,8 +141,9 @@ TEST(SimFiles, BadSceneFilesGiveClearErrors) {
     expectError([&] { Mesh::load(badMesh); }, {badMesh});
 
     const std::string badAlbedo = dir + "/albedo.yml";
-    writeText(badAlbedo, "%YAML:1.0\n---\nsurfaces:\n   - { type: plane, position: [0, 0, 500], "
-                         "albedo: { type: checkerboard, rows: 3 } }\n");
+    writeText(badAlbedo,
+              "%YAML:1.0\n---\nsurfaces:\n   - { type: plane, position: [0, 0, 500], "
+              "albedo: { type: checkerboard, rows: 3 } }\n");
     expectError([&] { Scene::load(badAlbedo); }, {badAlbedo, "albedo", "missing key"});
 }
 
@@ -166,12 +168,14 @@ TEST(SimFiles, MeshFormatsAgree) {
     {
         std::ofstream obj(dir + "/t.obj");
         for (const auto& p : v) obj << "v " << p[0] << " " << p[1] << " " << p[2] << "\n";
-        for (const auto& t : f) obj << "f " << t[0] + 1 << "/1 " << t[1] + 1 << " " << t[2] + 1 << "\n";
+        for (const auto& t : f)
+            obj << "f " << t[0] + 1 << "/1 " << t[1] + 1 << " " << t[2] + 1 << "\n";
         std::ofstream stl(dir + "/a.stl");
         stl << "solid t\n";
         for (const auto& t : f) {
             stl << " facet normal 0 0 0\n  outer loop\n";
-            for (int k : t) stl << "   vertex " << v[k][0] << " " << v[k][1] << " " << v[k][2] << "\n";
+            for (int k : t)
+                stl << "   vertex " << v[k][0] << " " << v[k][1] << " " << v[k][2] << "\n";
             stl << "  endloop\n endfacet\n";
         }
         stl << "endsolid t\n";
@@ -200,8 +204,9 @@ TEST(SimFiles, MeshFormatsAgree) {
         EXPECT_FALSE(mesh->intersect({100, 60, 60}, {-1, 0, 0}, 0, 1e9, t, n)) << name;
     }
     const std::string scene = dir + "/scene.yml";
-    writeText(scene, "%YAML:1.0\n---\nsurfaces:\n   - { type: mesh, file: \"b.stl\", scale: 2, "
-                     "position: [0, 0, 500] }\n");
+    writeText(scene,
+              "%YAML:1.0\n---\nsurfaces:\n   - { type: mesh, file: \"b.stl\", scale: 2, "
+              "position: [0, 0, 500] }\n");
     const Scene s = Scene::load(scene);
     Hit h;
     ASSERT_TRUE(s.intersect({10, 10, 0}, {0, 0, 1}, 0, 1e9, h));

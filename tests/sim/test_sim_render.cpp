@@ -1,8 +1,8 @@
 // Radiometry of the virtual scanner: pattern sampling, response, noise statistics,
 // saturation, determinism.
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 
 #include "sim_test_helpers.h"

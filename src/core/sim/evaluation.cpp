@@ -35,8 +35,8 @@ DepthErrorStats summarise(std::vector<double>& errors, int truthValid, int cover
     s.rmsInlierMm = inliers > 0 ? std::sqrt(in2 / inliers) : 0.0;
     s.outlierRate = 100.0 * outliers / errors.size();
     for (double& e : errors) e = std::abs(e);
-    const size_t k = std::min(errors.size() - 1,
-                              static_cast<size_t>(std::ceil(0.95 * errors.size())) - 1);
+    const size_t k =
+        std::min(errors.size() - 1, static_cast<size_t>(std::ceil(0.95 * errors.size())) - 1);
     std::nth_element(errors.begin(), errors.begin() + k, errors.end());
     s.p95Mm = errors[k];
     return s;
@@ -61,8 +61,7 @@ std::string DepthErrorStats::report() const {
     return o.str();
 }
 
-DepthErrorStats evaluateOrganised(const cv::Mat& xyz, const GroundTruth& truth,
-                                  double threshold) {
+DepthErrorStats evaluateOrganised(const cv::Mat& xyz, const GroundTruth& truth, double threshold) {
     if (xyz.type() != CV_32FC3) throw SimError("evaluation: the cloud must be CV_32FC3");
     if (xyz.size() != truth.depth.size())
         throw SimError("evaluation: organised cloud is " + std::to_string(xyz.cols) + "x" +
@@ -112,10 +111,12 @@ DepthErrorStats evaluateUnorganised(const cv::Mat& xyzIn, const GroundTruth& tru
         }
         // Truth depth interpolated at the projection, when the 2x2 neighbourhood is one
         // continuous surface; otherwise the nearest pixel's depth.
-        const int x0 = std::min(static_cast<int>(q.x), w - 2), y0 = std::min(static_cast<int>(q.y), h - 2);
+        const int x0 = std::min(static_cast<int>(q.x), w - 2),
+                  y0 = std::min(static_cast<int>(q.y), h - 2);
         const double fx = q.x - x0, fy = q.y - y0;
         const float z00 = truth.depth.at<float>(y0, x0), z01 = truth.depth.at<float>(y0, x0 + 1);
-        const float z10 = truth.depth.at<float>(y0 + 1, x0), z11 = truth.depth.at<float>(y0 + 1, x0 + 1);
+        const float z10 = truth.depth.at<float>(y0 + 1, x0),
+                    z11 = truth.depth.at<float>(y0 + 1, x0 + 1);
         double zt = truth.depth.at<float>(yi, xi);
         const float lo = std::min({z00, z01, z10, z11}), hi = std::max({z00, z01, z10, z11});
         if (std::isfinite(lo) && std::isfinite(hi) && hi - lo < 2.0f)

@@ -2,9 +2,8 @@
 // error statistics over ground-truth-valid pixels, completeness and outlier rate.
 #pragma once
 
-#include <string>
-
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "core/calibration/calibration_data.h"
 #include "core/sim/virtual_scanner.h"

@@ -62,7 +62,8 @@ Mesh::Mesh(std::vector<cv::Vec3d> vertices, std::vector<cv::Vec3i> triangles)
     // Area-weighted vertex normals for smooth shading.
     vertexNormals_.assign(vertices_.size(), cv::Vec3d(0, 0, 0));
     for (const auto& t : triangles_) {
-        const cv::Vec3d n = (vertices_[t[1]] - vertices_[t[0]]).cross(vertices_[t[2]] - vertices_[t[0]]);
+        const cv::Vec3d n =
+            (vertices_[t[1]] - vertices_[t[0]]).cross(vertices_[t[2]] - vertices_[t[0]]);
         for (int k = 0; k < 3; ++k) vertexNormals_[t[k]] += n;
     }
     for (auto& n : vertexNormals_) {
@@ -136,8 +137,8 @@ bool Mesh::traverse(const cv::Vec3d& o, const cv::Vec3d& d, double tmin, double 
             for (int i = n.first; i < n.first + n.count; ++i) {
                 const cv::Vec3i& tri = triangles_[order_[i]];
                 double tt, u, v;
-                if (rayTriangle(o, d, vertices_[tri[0]], vertices_[tri[1]], vertices_[tri[2]], tt, u,
-                                v) &&
+                if (rayTriangle(o, d, vertices_[tri[0]], vertices_[tri[1]], vertices_[tri[2]], tt,
+                                u, v) &&
                     tt > tmin && tt < tmax) {
                     if (AnyHit) return true;
                     tmax = tt;
@@ -168,8 +169,8 @@ bool Mesh::intersect(const cv::Vec3d& o, const cv::Vec3d& d, double tmin, double
     if (l > 0) {
         normal = n / l;
     } else {
-        normal = cv::normalize((vertices_[tri[1]] - vertices_[tri[0]])
-                                   .cross(vertices_[tri[2]] - vertices_[tri[0]]));
+        normal = cv::normalize(
+            (vertices_[tri[1]] - vertices_[tri[0]]).cross(vertices_[tri[2]] - vertices_[tri[0]]));
     }
     return true;
 }
@@ -271,7 +272,8 @@ std::shared_ptr<const Mesh> Mesh::load(const std::string& path) {
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) throw SimError("mesh file " + path + ": not found");
     std::string ext = fs::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return std::tolower(c); });
     std::vector<cv::Vec3d> V;
     std::vector<cv::Vec3i> T;
     if (ext == ".ply")

@@ -12,7 +12,9 @@ namespace fs = std::filesystem;
 
 namespace sl::sim {
 
-double CameraRadiometry::gainLinear() const { return std::pow(10.0, gainDb / 20.0); }
+double CameraRadiometry::gainLinear() const {
+    return std::pow(10.0, gainDb / 20.0);
+}
 
 // ---- resources ---------------------------------------------------------------------------
 
@@ -21,7 +23,9 @@ std::string defaultRigDir() {
         return (fs::path(env) / "virtual").string();
     return (fs::path(SLSTUDIO_RESOURCE_DIR) / "virtual").string();
 }
-std::string defaultRigFile() { return (fs::path(defaultRigDir()) / "default_rig.yml").string(); }
+std::string defaultRigFile() {
+    return (fs::path(defaultRigDir()) / "default_rig.yml").string();
+}
 std::string defaultSceneFile() {
     return (fs::path(defaultRigDir()) / "default_scene.yml").string();
 }
@@ -59,8 +63,7 @@ bool undistortNormalized(const Distortion& k, const cv::Point2d& target, cv::Poi
         if (!std::isfinite(x) || !std::isfinite(y)) return false;
     }
     const cv::Point2d check = distortNormalized(k, {x, y});
-    if (std::abs(check.x - target.x) > 1e-10 || std::abs(check.y - target.y) > 1e-10)
-        return false;
+    if (std::abs(check.x - target.x) > 1e-10 || std::abs(check.y - target.y) > 1e-10) return false;
     out = {x, y};
     return true;
 }
@@ -102,8 +105,8 @@ double readDouble(const cv::FileNode& parent, const char* key, double fallback,
 void requireRange(double v, double lo, double hi, const char* key, const std::string& file) {
     if (!(v >= lo && v <= hi)) {
         std::ostringstream s;
-        s << "rig file " << file << ": " << key << " = " << v << " is outside [" << lo << ", "
-          << hi << "]";
+        s << "rig file " << file << ": " << key << " = " << v << " is outside [" << lo << ", " << hi
+          << "]";
         throw SimError(s.str());
     }
 }
@@ -143,7 +146,8 @@ RigRadiometry VirtualRig::loadRadiometry(const std::string& file) {
     const cv::FileNode root = fs.root();
     const cv::FileNode cam = fs["camera"];
     const cv::FileNode proj = fs["projector"];
-    if (!cam.empty() && !cam.isMap()) throw SimError("rig file " + file + ": 'camera' must be a map");
+    if (!cam.empty() && !cam.isMap())
+        throw SimError("rig file " + file + ": 'camera' must be a map");
     if (!proj.empty() && !proj.isMap())
         throw SimError("rig file " + file + ": 'projector' must be a map");
 
@@ -268,7 +272,9 @@ VirtualRig VirtualRig::load(const std::string& path) {
     return load(resolveCalibration(path), path);
 }
 
-VirtualRig VirtualRig::loadDefault() { return load(defaultRigFile()); }
+VirtualRig VirtualRig::loadDefault() {
+    return load(defaultRigFile());
+}
 
 void VirtualRig::save(const std::string& dir) const {
     std::error_code ec;

@@ -5,9 +5,8 @@
 #pragma once
 
 #include <cstdint>
-#include <string>
-
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "core/calibration/calibration_data.h"
 #include "core/error.h"
@@ -16,7 +15,7 @@ namespace sl::sim {
 
 // A rig or scene description is missing, malformed or holds impossible values.
 class SimError : public Error {
-public:
+  public:
     using Error::Error;
 };
 
@@ -25,13 +24,13 @@ public:
 //   DN  = gain * (S + shot) + read + blackLevel,  shot ~ N(0, S / electronsPerDn)
 // then rounded and clamped to [0, 255] (8-bit, saturating).
 struct CameraRadiometry {
-    double exposureMs = 16.666;     // shutter time
-    double gainDb = 0.0;            // analogue gain, 20*log10
-    double responsivity = 12.5;     // DN per ms for albedo 1 under full projector white, 0 dB
-    double electronsPerDn = 40.0;   // conversion gain at 0 dB (sets the shot noise)
-    double readNoiseDn = 0.7;       // read noise standard deviation, DN
-    double blackLevelDn = 3.0;      // sensor offset, DN
-    double defocusSigmaPx = 0.0;    // Gaussian blur of the optical image (0 = sharp)
+    double exposureMs = 16.666;    // shutter time
+    double gainDb = 0.0;           // analogue gain, 20*log10
+    double responsivity = 12.5;    // DN per ms for albedo 1 under full projector white, 0 dB
+    double electronsPerDn = 40.0;  // conversion gain at 0 dB (sets the shot noise)
+    double readNoiseDn = 0.7;      // read noise standard deviation, DN
+    double blackLevelDn = 3.0;     // sensor offset, DN
+    double defocusSigmaPx = 0.0;   // Gaussian blur of the optical image (0 = sharp)
 
     double gainLinear() const;
 };

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -73,7 +72,8 @@ double Albedo::at(double u, double v) const {
                 return value;
             const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, texture.cols - 1);
             const int y0 = std::clamp(static_cast<int>(std::floor(y)), 0, texture.rows - 1);
-            const int x1 = std::min(x0 + 1, texture.cols - 1), y1 = std::min(y0 + 1, texture.rows - 1);
+            const int x1 = std::min(x0 + 1, texture.cols - 1),
+                      y1 = std::min(y0 + 1, texture.rows - 1);
             const double fx = std::clamp(x - x0, 0.0, 1.0), fy = std::clamp(y - y0, 0.0, 1.0);
             const float* r0 = texture.ptr<float>(y0);
             const float* r1 = texture.ptr<float>(y1);
@@ -222,7 +222,8 @@ bool hitSphere(const Surface& s, const cv::Vec3d& o, const cv::Vec3d& d, double 
     }
     const cv::Vec3d p = o + t * d;
     const cv::Vec3d n = p / s.radius;
-    h = {t, n, s.radius * std::atan2(p[0], -p[2]), s.radius * std::asin(std::clamp(n[1], -1.0, 1.0))};
+    h = {t, n, s.radius * std::atan2(p[0], -p[2]),
+         s.radius * std::asin(std::clamp(n[1], -1.0, 1.0))};
     return true;
 }
 
@@ -258,8 +259,8 @@ bool hitBox(const Surface& s, const cv::Vec3d& o, const cv::Vec3d& d, double tmi
     return true;
 }
 
-bool hitCylinder(const Surface& s, const cv::Vec3d& o, const cv::Vec3d& d, double tmin,
-                 double tmax, LocalHit& h) {
+bool hitCylinder(const Surface& s, const cv::Vec3d& o, const cv::Vec3d& d, double tmin, double tmax,
+                 LocalHit& h) {
     const double r = s.radius, hh = s.halfSize[2];
     bool found = false;
     double best = tmax;
@@ -301,10 +302,14 @@ bool hitCylinder(const Surface& s, const cv::Vec3d& o, const cv::Vec3d& d, doubl
 bool hitLocal(const Surface& s, const cv::Vec3d& o, const cv::Vec3d& d, double tmin, double tmax,
               LocalHit& h) {
     switch (s.type) {
-        case Surface::Type::Plane: return hitPlane(s, o, d, tmin, tmax, h);
-        case Surface::Type::Sphere: return hitSphere(s, o, d, tmin, tmax, h);
-        case Surface::Type::Box: return hitBox(s, o, d, tmin, tmax, h);
-        case Surface::Type::Cylinder: return hitCylinder(s, o, d, tmin, tmax, h);
+        case Surface::Type::Plane:
+            return hitPlane(s, o, d, tmin, tmax, h);
+        case Surface::Type::Sphere:
+            return hitSphere(s, o, d, tmin, tmax, h);
+        case Surface::Type::Box:
+            return hitBox(s, o, d, tmin, tmax, h);
+        case Surface::Type::Cylinder:
+            return hitCylinder(s, o, d, tmin, tmax, h);
         case Surface::Type::Mesh: {
             if (!s.mesh) return false;
             // Scaling o and d together keeps the ray parameter t unchanged.
@@ -383,7 +388,8 @@ std::vector<double> readVector(const cv::FileNode& n, const std::string& key, si
     if (k.empty()) return v;
     if (k.isSeq()) {
         for (const auto& e : k) {
-            if (!e.isReal() && !e.isInt()) throw SimError(where + ": '" + key + "' must hold numbers");
+            if (!e.isReal() && !e.isInt())
+                throw SimError(where + ": '" + key + "' must hold numbers");
             v.push_back(static_cast<double>(e));
         }
     } else if (k.isReal() || k.isInt()) {
@@ -441,12 +447,11 @@ Albedo readAlbedo(const cv::FileNode& n, const fs::path& base, const std::string
         if (al.rows < 1 || al.cols < 1 || !(al.spacing > 0))
             throw SimError(w + ": rows, cols and spacing must be positive");
     } else if (type == "circles") {
-        al = Albedo::circleGrid(static_cast<int>(readNumber(a, "rows", 0, w, true)),
-                                static_cast<int>(readNumber(a, "cols", 0, w, true)),
-                                readNumber(a, "spacing", 10, w, true),
-                                readNumber(a, "diameter", 5, w, true),
-                                readNumber(a, "circle", 0.9, w),
-                                readNumber(a, "background", 0.05, w));
+        al = Albedo::circleGrid(
+            static_cast<int>(readNumber(a, "rows", 0, w, true)),
+            static_cast<int>(readNumber(a, "cols", 0, w, true)),
+            readNumber(a, "spacing", 10, w, true), readNumber(a, "diameter", 5, w, true),
+            readNumber(a, "circle", 0.9, w), readNumber(a, "background", 0.05, w));
         if (al.rows < 1 || al.cols < 1 || !(al.spacing > 0) || !(al.diameter > 0))
             throw SimError(w + ": rows, cols, spacing and diameter must be positive");
     } else if (type == "texture") {
@@ -525,7 +530,8 @@ Scene Scene::load(const std::string& path) {
             s.pose = readPose(n, where, true);
             const auto size = readVector(n, "size", 2, 2, where);
             if (!size.empty()) {
-                if (!(size[0] > 0 && size[1] > 0)) throw SimError(where + ": size must be positive");
+                if (!(size[0] > 0 && size[1] > 0))
+                    throw SimError(where + ": size must be positive");
                 s.halfSize = {size[0] / 2, size[1] / 2, 0};
             }
         } else if (type == "sphere") {
@@ -546,7 +552,8 @@ Scene Scene::load(const std::string& path) {
             s.pose = readPose(n, where, false);
             s.radius = readNumber(n, "radius", 0, where, true);
             const double h = readNumber(n, "height", 0, where, true);
-            if (!(s.radius > 0 && h > 0)) throw SimError(where + ": radius and height must be positive");
+            if (!(s.radius > 0 && h > 0))
+                throw SimError(where + ": radius and height must be positive");
             s.halfSize = {s.radius, s.radius, h / 2};
         } else if (type == "mesh") {
             s.type = Surface::Type::Mesh;
@@ -569,6 +576,8 @@ Scene Scene::load(const std::string& path) {
     return scene;
 }
 
-Scene Scene::loadDefault() { return load(defaultSceneFile()); }
+Scene Scene::loadDefault() {
+    return load(defaultSceneFile());
+}
 
 }  // namespace sl::sim

@@ -4,10 +4,9 @@
 #pragma once
 
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "core/sim/rig.h"
 
@@ -54,7 +53,7 @@ struct Albedo {
 
 // Triangle mesh in local coordinates with a bounding-volume hierarchy for ray queries.
 class Mesh {
-public:
+  public:
     Mesh(std::vector<cv::Vec3d> vertices, std::vector<cv::Vec3i> triangles);
     // PLY (through PCL), STL (binary or ASCII) or OBJ (v/f lines). Throws SimError.
     static std::shared_ptr<const Mesh> load(const std::string& path);
@@ -68,7 +67,7 @@ public:
                    cv::Vec3d& normal) const;
     bool occluded(const cv::Vec3d& o, const cv::Vec3d& d, double tmin, double tmax) const;
 
-private:
+  private:
     struct Node {
         cv::Vec3d lo, hi;
         int left = -1, right = -1;  // children (inner nodes)
@@ -117,15 +116,15 @@ struct Surface {
 
 // Result of a ray query, in the camera frame.
 struct Hit {
-    double t = 0;          // ray parameter (mm when d is unit length)
-    cv::Vec3d point;       // hit point
-    cv::Vec3d normal;      // unit normal (not yet oriented toward the viewer)
-    double u = 0, v = 0;   // local surface coordinates for the albedo
-    int surface = -1;      // index into Scene::surfaces
+    double t = 0;         // ray parameter (mm when d is unit length)
+    cv::Vec3d point;      // hit point
+    cv::Vec3d normal;     // unit normal (not yet oriented toward the viewer)
+    double u = 0, v = 0;  // local surface coordinates for the albedo
+    int surface = -1;     // index into Scene::surfaces
 };
 
 class Scene {
-public:
+  public:
     std::vector<Surface> surfaces;
 
     // Reads a scene .yml (cv::FileStorage YAML, see docs/virtual-scanner.md); mesh files are
@@ -146,8 +145,8 @@ public:
 // A checkerboard calibration target: `rows` x `cols` inner corners, `squareMm` squares, a
 // one-square light border, posed so that inner corner (i=0, j=0) is at pose.t, the board's
 // local x axis along the columns and y along the rows, normal = local z.
-Surface makeCheckerboard(int rows, int cols, double squareMm, const Pose& pose,
-                         double dark = 0.05, double light = 0.9);
+Surface makeCheckerboard(int rows, int cols, double squareMm, const Pose& pose, double dark = 0.05,
+                         double light = 0.9);
 // A circle grid target (bright circles on a dark board, as the SLStudio default), circle
 // (0,0) at pose.t; margin of one pitch around the grid.
 Surface makeCircleGrid(int rows, int cols, double spacingMm, double diameterMm, const Pose& pose,

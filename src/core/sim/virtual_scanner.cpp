@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <limits>
 #include <mutex>
-
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -82,7 +81,9 @@ cv::Mat tilePattern(const cv::Mat& pattern, cv::Size screen) {
 
 // ---- ground truth ------------------------------------------------------------------------
 
-int GroundTruth::countValid() const { return mask.empty() ? 0 : cv::countNonZero(mask); }
+int GroundTruth::countValid() const {
+    return mask.empty() ? 0 : cv::countNonZero(mask);
+}
 
 void GroundTruth::save(const std::string& dir) const {
     std::error_code ec;
@@ -190,21 +191,20 @@ std::shared_ptr<const RayTable> cameraRays(const cv::Matx33d& K, const Distortio
 
 }  // namespace
 
-
 struct VirtualScanner::Impl {
     VirtualRig rig;
     Scene scene;
     GroundTruth gt;
 
     // Per-pixel sampling and shading terms (row-major, camera size).
-    std::vector<std::int32_t> index;  // offset of the top-left bilinear tap, -1 = unlit
-    std::vector<float> fx, fy;        // bilinear weights
-    std::vector<float> albedo;        // effective (pixel-averaged) albedo, 0 where no surface
-    std::vector<float> incidence;     // cos(incidence) * distance falloff (geometry only)
-    std::vector<float> projectorDist; // distance to the projector centre, mm
+    std::vector<std::int32_t> index;   // offset of the top-left bilinear tap, -1 = unlit
+    std::vector<float> fx, fy;         // bilinear weights
+    std::vector<float> albedo;         // effective (pixel-averaged) albedo, 0 where no surface
+    std::vector<float> incidence;      // cos(incidence) * distance falloff (geometry only)
+    std::vector<float> projectorDist;  // distance to the projector centre, mm
     // Derived from the radiometry (setRadiometry):
-    std::vector<float> litGain;       // albedo * brightness * cos * falloff
-    std::vector<float> ambientTerm;   // albedo * ambient
+    std::vector<float> litGain;      // albedo * brightness * cos * falloff
+    std::vector<float> ambientTerm;  // albedo * ambient
     std::array<float, 256> response{};
 
     void precompute();
@@ -371,8 +371,7 @@ void VirtualScanner::Impl::applyRadiometry() {
         ambientTerm[i] = float(albedo[i] * r.ambient);
     }
     const double b = r.projector.blackLevel, gamma = r.projector.gamma;
-    for (int p = 0; p < 256; ++p)
-        response[p] = float(b + (1.0 - b) * std::pow(p / 255.0, gamma));
+    for (int p = 0; p < 256; ++p) response[p] = float(b + (1.0 - b) * std::pow(p / 255.0, gamma));
 }
 
 void VirtualScanner::Impl::renderInto(const cv::Mat& patternIn, std::uint64_t frameIndex,
@@ -444,7 +443,8 @@ void VirtualScanner::Impl::renderInto(const cv::Mat& patternIn, std::uint64_t fr
         cv::GaussianBlur(S, S, cv::Size(0, 0), cam.defocusSigmaPx, cam.defocusSigmaPx,
                          cv::BORDER_REFLECT);
         cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& r) {
-            for (int y = r.start; y < r.end; ++y) sensorRow(y, S.ptr<float>(y), out.ptr<std::uint8_t>(y));
+            for (int y = r.start; y < r.end; ++y)
+                sensorRow(y, S.ptr<float>(y), out.ptr<std::uint8_t>(y));
         });
         return;
     }
@@ -475,19 +475,31 @@ VirtualScanner VirtualScanner::load(const std::string& rigPath, const std::strin
     return VirtualScanner(std::move(rig), std::move(scene));
 }
 
-VirtualScanner VirtualScanner::loadDefault() { return load("", ""); }
+VirtualScanner VirtualScanner::loadDefault() {
+    return load("", "");
+}
 
-const VirtualRig& VirtualScanner::rig() const { return impl_->rig; }
-const Scene& VirtualScanner::scene() const { return impl_->scene; }
-const GroundTruth& VirtualScanner::groundTruth() const { return impl_->gt; }
+const VirtualRig& VirtualScanner::rig() const {
+    return impl_->rig;
+}
+const Scene& VirtualScanner::scene() const {
+    return impl_->scene;
+}
+const GroundTruth& VirtualScanner::groundTruth() const {
+    return impl_->gt;
+}
 
 void VirtualScanner::setRadiometry(const RigRadiometry& radiometry) {
     impl_->rig.radiometry = radiometry;
     impl_->applyRadiometry();
 }
 
-void VirtualScanner::setNoise(bool on) { impl_->rig.radiometry.noise = on; }
-void VirtualScanner::setSeed(std::uint64_t seed) { impl_->rig.radiometry.seed = seed; }
+void VirtualScanner::setNoise(bool on) {
+    impl_->rig.radiometry.noise = on;
+}
+void VirtualScanner::setSeed(std::uint64_t seed) {
+    impl_->rig.radiometry.seed = seed;
+}
 
 cv::Mat VirtualScanner::render(const cv::Mat& pattern, std::uint64_t frameIndex) const {
     return render(pattern, frameIndex, impl_->rig.radiometry.camera);

@@ -14,9 +14,8 @@
 
 #include <cstdint>
 #include <memory>
-#include <string>
-
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "core/codec/codec.h"
 #include "core/sim/rig.h"
@@ -46,7 +45,7 @@ struct GroundTruth {
 };
 
 class VirtualScanner {
-public:
+  public:
     VirtualScanner(VirtualRig rig, Scene scene);
     ~VirtualScanner();
     VirtualScanner(VirtualScanner&&) noexcept;
@@ -89,7 +88,7 @@ public:
     bool cameraPixel(const cv::Vec3d& X, cv::Point2d& pixel) const;
     bool projectorPixel(const cv::Vec3d& X, cv::Point2d& pixel) const;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

@@ -6,16 +6,15 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
-#include <string>
-
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "core/sim/virtual_scanner.h"
 
 namespace sl::sim {
 
 class VirtualStage {
-public:
+  public:
     // The stage for `id` ("default" unless told otherwise); created on first use. Its
     // scanner is the shipped default rig and scene until setScanner is called.
     static std::shared_ptr<VirtualStage> get(const std::string& id = "default");
@@ -33,7 +32,7 @@ public:
 
     explicit VirtualStage(std::string id) : id_(std::move(id)) {}
 
-private:
+  private:
     std::string id_;
     std::mutex mutex_;
     std::shared_ptr<const VirtualScanner> scanner_;
