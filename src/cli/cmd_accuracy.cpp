@@ -14,6 +14,7 @@
 #include "cli/command.h"
 #include "core/codec/codec.h"
 #include "core/error.h"
+#include "core/io/point_cloud_io.h"  // writeFileAtomically
 #include "core/sim/evaluation.h"
 #include "core/sim/virtual_scanner.h"
 #include "core/triangulation/triangulator.h"
@@ -113,6 +114,17 @@ int runAccuracy(const Args& args) {
     const std::string only = args.get("codec", "");
     if (!only.empty() && !CodecRegistry::instance().find(only))
         throw UsageError{"unknown codec '" + only + "'"};
+    // Check the output folder before the long run.
+    const std::string out = args.get("out", "");
+    if (!out.empty()) {
+        std::error_code ec;
+        const fs::path parent = fs::path(out).parent_path();
+        if (!parent.empty()) fs::create_directories(parent, ec);
+        if (!parent.empty() && !fs::is_directory(parent, ec)) {
+            std::cerr << "slstudio-cli accuracy: cannot create the folder of '" << out << "'\n";
+            return kOutputFailed;
+        }
+    }
     sim::VirtualRig rig =
         args.has("rig") ? sim::VirtualRig::load(args.get("rig")) : sim::VirtualRig::loadDefault();
     if (args.has("seed"))
@@ -179,30 +191,15 @@ int runAccuracy(const Args& args) {
        << " ground-truth-valid pixels.\n\n"
        << table(planeRows);
 
-    const std::string out = args.get("out", "");
     if (out.empty()) {
         std::cout << md.str();
         return kOk;
     }
-    const fs::path final(out);
-    std::error_code ec;
-    if (final.has_parent_path()) fs::create_directories(final.parent_path(), ec);
-    const fs::path tmp = final.string() + ".tmp";
-    {
+    writeFileAtomically(out, [&](const std::string& tmp) {
         std::ofstream f(tmp);
         f << md.str();
-        if (!f) {
-            fs::remove(tmp, ec);
-            std::cerr << "slstudio-cli accuracy: cannot write '" << out << "'\n";
-            return kOutputFailed;
-        }
-    }
-    fs::rename(tmp, final, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        std::cerr << "slstudio-cli accuracy: cannot write '" << out << "'\n";
-        return kOutputFailed;
-    }
+        if (!f) throw CloudIoError("cannot write '" + out + "'");
+    });
     std::cout << "wrote " << out << "\n";
     return kOk;
 }

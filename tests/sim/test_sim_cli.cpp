@@ -149,6 +149,7 @@ TEST(SimCli, AccuracyWritesATableRowPerCodecAndDirection) {
         std::stod(text.substr(last + std::string("| PhaseShift2x3 | h | 6 | ").size()));
     EXPECT_GT(rms, 0.0);
     EXPECT_LT(rms, 0.5);
-    EXPECT_FALSE(fs::exists(md + ".tmp"));
+    // Written atomically: nothing but the table is left in its folder.
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir + "/sub"), fs::directory_iterator()), 1);
     EXPECT_EQ(test::runCommand(cli() + " accuracy --codec NoSuchCodec", &log), 2);
 }

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "core/util/log.h"
+#include "core/io/point_cloud_io.h"  // writeFileAtomically
 
 namespace fs = std::filesystem;
 
@@ -191,8 +191,7 @@ RigRadiometry VirtualRig::loadRadiometry(const std::string& file) {
 
 void VirtualRig::saveRadiometry(const RigRadiometry& r, const std::string& file,
                                 const std::string& calibrationRef) {
-    const std::string tmp = file + ".tmp";
-    {
+    writeFileAtomically(file, [&](const std::string& tmp) {
         std::ofstream out(tmp);
         if (!out) throw SimError("rig file " + file + ": cannot be written");
         out.precision(10);
@@ -216,13 +215,7 @@ void VirtualRig::saveRadiometry(const RigRadiometry& r, const std::string& file,
             << "noise: " << (r.noise ? 1 : 0) << "\n"
             << "seed: " << r.seed << "\n";
         if (!out) throw SimError("rig file " + file + ": write failed");
-    }
-    std::error_code ec;
-    fs::rename(tmp, file, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        throw SimError("rig file " + file + ": cannot be renamed into place");
-    }
+    });
 }
 
 VirtualRig VirtualRig::load(const std::string& calibrationXml, const std::string& rigYml) {

@@ -10,6 +10,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/io/point_cloud_io.h"  // writeFileAtomically
+
 namespace fs = std::filesystem;
 
 namespace sl::sim {
@@ -90,23 +92,18 @@ void GroundTruth::save(const std::string& dir) const {
     fs::create_directories(dir, ec);
     if (!fs::is_directory(dir, ec)) throw SimError("ground truth: cannot create folder " + dir);
     auto write = [&](const std::string& name, const cv::Mat& m) {
-        const fs::path final = fs::path(dir) / name;
-        const fs::path tmp = fs::path(dir) / (".tmp_" + name);
-        bool ok = false;
-        try {
+        const std::string path = (fs::path(dir) / name).string();
+        writeFileAtomically(path, [&](const std::string& tmp) {
             // Uncompressed: OpenCV stores 3-channel float TIFF as lossy LogLuv otherwise.
-            const bool tiff = final.extension() == ".tiff";
-            ok = tiff ? cv::imwrite(tmp.string(), m, {cv::IMWRITE_TIFF_COMPRESSION, 1})
-                      : cv::imwrite(tmp.string(), m);
-        } catch (const cv::Exception&) {
-            ok = false;
-        }
-        if (!ok) {
-            fs::remove(tmp, ec);
-            throw SimError("ground truth: cannot write " + final.string());
-        }
-        fs::rename(tmp, final, ec);
-        if (ec) throw SimError("ground truth: cannot rename into " + final.string());
+            bool ok = false;
+            try {
+                ok = fs::path(name).extension() == ".tiff"
+                         ? cv::imwrite(tmp, m, {cv::IMWRITE_TIFF_COMPRESSION, 1})
+                         : cv::imwrite(tmp, m);
+            } catch (const cv::Exception&) {
+            }
+            if (!ok) throw SimError("ground truth: cannot write " + path);
+        });
     };
     write("xyz.tiff", xyz);
     write("depth.tiff", depth);
