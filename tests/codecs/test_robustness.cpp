@@ -70,7 +70,7 @@ TEST_P(Robustness, ProjectorGammaCausesNoGrossErrors) {
     if (name == "FastRatio")
         GTEST_SKIP() << "known limitation: FastRatio reads the coordinate from one intensity level "
                         "and cannot detect an uncompensated gamma (docs/codecs.md)";
-    if (name == "PhaseShiftNStep" || name == "PhaseShiftModulated" || name == "PhaseShiftMicro" ||
+    if (name == "PhaseShiftModulated" || name == "PhaseShiftMicro" ||
         name == "PhaseShiftDescatter")
         GTEST_SKIP() << "known limitation: gamma 2.2 biases this codec's 3-step one-period cue (or "
                         "single-frame pitches) by more than a quarter fine period, which the "

@@ -116,6 +116,43 @@ void unwrapRow(const float* phase, const float* coarse, float period, int maxK, 
     }
 }
 
+SL_KERNEL_CLONES
+void harmonicCorrectedPhaseRow(const float* S, const float* C, const float* S1, const float* C1,
+                               const float* S2, const float* C2, const float* S4, const float* C4,
+                               int n, float* phase) {
+    for (int i = 0; i < n; ++i) {
+        // Reference fundamental z1 = C1 + iS1; r2 = Re(z2·conj(z1)^2)/|z1|^3, r4 likewise.
+        const float a = C1[i], b = S1[i];
+        const float m2 = a * a + b * b + 1e-20f;
+        const float m1 = std::sqrt(m2);
+        // conj(z1)^2 = (a² − b², −2ab)
+        const float q2r = a * a - b * b, q2i = -2 * a * b;
+        float r2 = (C2[i] * q2r - S2[i] * q2i) / (m2 * m1);
+        // conj(z1)^4 = (conj z1^2)^2
+        const float q4r = q2r * q2r - q2i * q2i, q4i = 2 * q2r * q2i;
+        float r4 = (C4[i] * q4r - S4[i] * q4i) / (m2 * m2 * m1);
+        r2 = r2 > 0.5f ? 0.5f : (r2 < -0.5f ? -0.5f : r2);
+        r4 = r4 > 0.5f ? 0.5f : (r4 < -0.5f ? -0.5f : r4);
+        // Measured unit vector of the 3-step group.
+        const float fm = std::sqrt(C[i] * C[i] + S[i] * S[i]) + 1e-20f;
+        const float ur = C[i] / fm, ui = S[i] / fm;
+        float er = ur, ei = ui;  // current estimate e^{iφ}
+        for (int it = 0; it < 3; ++it) {
+            // e^{3iφ}
+            const float e2r = er * er - ei * ei, e2i = 2 * er * ei;
+            const float e3r = e2r * er - e2i * ei, e3i = e2r * ei + e2i * er;
+            // d = 1 + r2·e^{−3iφ} + r4·e^{3iφ}
+            const float dr = 1 + (r2 + r4) * e3r, di = (r4 - r2) * e3i;
+            // e^{iφ} = u · conj(d)/|d|
+            const float nr = ur * dr + ui * di, ni = ui * dr - ur * di;
+            const float nm = std::sqrt(nr * nr + ni * ni) + 1e-20f;
+            er = nr / nm;
+            ei = ni / nm;
+        }
+        phase[i] = atan2p(ei, er);
+    }
+}
+
 void maskEdgeRow(const float* coord, float length, int n, uchar* mask) {
     const float edge = length - 0.5f;
     for (int i = 0; i < n; ++i) mask[i] = coord[i] < edge ? mask[i] : 0;
