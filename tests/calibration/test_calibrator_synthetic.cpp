@@ -148,6 +148,24 @@ TEST(CalibratorSynthetic, RecoversAnalyticRigAndRejectsCorruptedView) {
     EXPECT_GT(r2.data.proj_error, 2 * r.data.proj_error);
 }
 
+// Other stereo flags are accepted: refining the intrinsics in the stereo step keeps the rig.
+TEST(CalibratorSynthetic, StereoWithIntrinsicRefinement) {
+    CalibratorOptions o = options();
+    o.flags.stereo = parseCalibrationFlags("use_intrinsic_guess,fix_aspect_ratio,fix_k1,fix_k2,fix_k3,zero_tangent_dist");
+    Calibrator c(o);
+    const auto ps = poses();
+    for (size_t k = 0; k < ps.size(); ++k) c.addDecoded(render(ps[k].first, ps[k].second), "v" + std::to_string(k));
+    const CalibrationResult r = c.calibrate();
+    EXPECT_EQ(r.usedViews(), 5);
+    const Rig g = rig();
+    cv::Vec3d dr;
+    cv::Rodrigues(cv::Mat(r.data.Rp * g.R.t()), dr);
+    EXPECT_LT(cv::norm(dr) * 180 / CV_PI, 0.3);
+    EXPECT_LT(cv::norm(r.data.Tp - g.T), 2.5);
+    EXPECT_NEAR(r.data.Kp(0, 0), kKp(0, 0), 0.005 * kKp(0, 0));
+    EXPECT_NE(r.report().find("use_intrinsic_guess"), std::string::npos);
+}
+
 TEST(CalibratorSynthetic, TooFewViewsNamesTheFailures) {
     Calibrator c(options());
     const auto ps = poses();
