@@ -45,7 +45,7 @@ double rotationAngleDeg(const cv::Matx33d& a, const cv::Matx33d& b) {
 }
 
 class RealCalibration : public ::testing::Test {
-protected:
+public:
     static void SetUpTestSuite() {
         if (!test::haveExampleData()) return;
         shipped_ = new CalibrationData(CalibrationData::load(test::examplePath("calibration/calibration.xml")));
@@ -101,22 +101,24 @@ CalibrationData* RealCalibration::shipped_ = nullptr;
 Calibrator* RealCalibration::calibrator_ = nullptr;
 CalibrationResult* RealCalibration::result_ = nullptr;
 
-TEST_F(RealCalibration, EveryVisibleBoardIsDetectedAndUsed) {
+void checkEveryVisibleBoardIsDetectedAndUsed() {
+    using R = RealCalibration;
     for (int i = 1; i <= 6; ++i) {
-        const auto& v = view("calseq" + std::to_string(i));
+        const auto& v = R::view("calseq" + std::to_string(i));
         EXPECT_EQ(v.status, ViewStatus::Used) << v.name << ": " << v.message;
         EXPECT_EQ(v.detection.imagePoints.size(), 117u) << v.name;
         EXPECT_GE(v.mappedPoints, 110) << v.name;
     }
-    EXPECT_EQ(result_->usedViews(), 6);
+    EXPECT_EQ(R::result_->usedViews(), 6);
 }
 
-TEST_F(RealCalibration, ErrorsWithinBounds) {
-    const auto& d = result_->data;
+void checkErrorsWithinBounds() {
+    using R = RealCalibration;
+    const auto& d = R::result_->data;
     EXPECT_LE(d.cam_error, 0.35);
     EXPECT_LE(d.proj_error, 0.6);
     EXPECT_LE(d.stereo_error, 0.6);
-    for (const auto& v : result_->views)
+    for (const auto& v : R::result_->views)
         if (v.status == ViewStatus::Used) {
             EXPECT_GT(v.cameraError, 0.0);
             EXPECT_LT(v.cameraError, 0.6) << v.name;
@@ -124,9 +126,10 @@ TEST_F(RealCalibration, ErrorsWithinBounds) {
         }
 }
 
-TEST_F(RealCalibration, AgreesWithShippedCalibration) {
-    const auto& d = result_->data;
-    const auto& s = *shipped_;
+void checkAgreesWithShippedCalibration() {
+    using R = RealCalibration;
+    const auto& d = R::result_->data;
+    const auto& s = *R::shipped_;
     EXPECT_NEAR(d.Kc(0, 0) / s.Kc(0, 0), 1.0, 0.015);
     EXPECT_NEAR(d.Kc(1, 1) / s.Kc(1, 1), 1.0, 0.015);
     EXPECT_NEAR(d.Kp(0, 0) / s.Kp(0, 0), 1.0, 0.015);
@@ -144,46 +147,49 @@ TEST_F(RealCalibration, AgreesWithShippedCalibration) {
     EXPECT_EQ(d.kc[1], 0.0);
 }
 
-TEST_F(RealCalibration, BrokenViewsFailWithClearMessages) {
-    const auto& eleven = view("eleven");
+void checkBrokenViewsFailWithClearMessages() {
+    using R = RealCalibration;
+    const auto& eleven = R::view("eleven");
     EXPECT_EQ(eleven.status, ViewStatus::Unreadable);
     EXPECT_NE(eleven.message.find("11 frames"), std::string::npos) << eleven.message;
     EXPECT_NE(eleven.message.find("12"), std::string::npos) << eleven.message;
 
-    const auto& corrupt = view("corrupt");
+    const auto& corrupt = R::view("corrupt");
     EXPECT_EQ(corrupt.status, ViewStatus::Unreadable);
     EXPECT_NE(corrupt.message.find("frameSeq_05.png"), std::string::npos) << corrupt.message;
 
-    const auto& wall = view("wall");
+    const auto& wall = R::view("wall");
     EXPECT_EQ(wall.status, ViewStatus::TargetNotFound);
     EXPECT_NE(wall.message.find("9x13"), std::string::npos) << wall.message;
 
-    const std::string report = result_->report();
+    const std::string report = R::result_->report();
     for (const char* s : {"eleven", "corrupt", "wall", "11 frames", "frameSeq_05.png"})
         EXPECT_NE(report.find(s), std::string::npos) << s;
 }
 
-TEST_F(RealCalibration, StandardDeviationsAreSmallAndPositive) {
-    ASSERT_GE(result_->cameraStdDev.size(), 5u);
-    ASSERT_GE(result_->projectorStdDev.size(), 5u);
-    EXPECT_GT(result_->cameraStdDev[1], 0.0);
-    EXPECT_LT(result_->cameraStdDev[1], 0.01 * result_->data.Kc(1, 1));
-    EXPECT_GT(result_->projectorStdDev[2], 0.0);  // projector principal point is free
+void checkStandardDeviationsAreSmallAndPositive() {
+    using R = RealCalibration;
+    ASSERT_GE(R::result_->cameraStdDev.size(), 5u);
+    ASSERT_GE(R::result_->projectorStdDev.size(), 5u);
+    EXPECT_GT(R::result_->cameraStdDev[1], 0.0);
+    EXPECT_LT(R::result_->cameraStdDev[1], 0.01 * R::result_->data.Kc(1, 1));
+    EXPECT_GT(R::result_->projectorStdDev[2], 0.0);  // projector principal point is free
     for (int k = 0; k < 3; ++k) {
-        EXPECT_GT(result_->translationStdDev[k], 0.0);
-        EXPECT_LT(result_->translationStdDev[k], 2.0);  // mm
-        EXPECT_GT(result_->rotationStdDev[k], 0.0);
-        EXPECT_LT(result_->rotationStdDev[k], 0.01);  // rad
+        EXPECT_GT(R::result_->translationStdDev[k], 0.0);
+        EXPECT_LT(R::result_->translationStdDev[k], 2.0);  // mm
+        EXPECT_GT(R::result_->rotationStdDev[k], 0.0);
+        EXPECT_LT(R::result_->rotationStdDev[k], 0.01);  // rad
     }
 }
 
-TEST_F(RealCalibration, SaveLoadAndExports) {
+void checkSaveLoadAndExports() {
+    using R = RealCalibration;
     const std::string dir = test::makeTempDir("calib-save");
     const std::string xml = dir + "/calibration.xml";
-    result_->data.save(xml);
+    R::result_->data.save(xml);
     const CalibrationData back = CalibrationData::load(xml);
-    EXPECT_NEAR(back.Kc(0, 0), result_->data.Kc(0, 0), 1e-3);
-    EXPECT_NEAR(back.Tp[0], result_->data.Tp[0], 1e-3);
+    EXPECT_NEAR(back.Kc(0, 0), R::result_->data.Kc(0, 0), 1e-3);
+    EXPECT_NEAR(back.Tp[0], R::result_->data.Tp[0], 1e-3);
     EXPECT_EQ(back.screenResX, 1824);
     EXPECT_FALSE(back.calibrationDate.empty());
     // Standard deviations are stored as extra keys.
@@ -191,19 +197,20 @@ TEST_F(RealCalibration, SaveLoadAndExports) {
     cv::Mat camStd;
     f["cam_std"] >> camStd;
     ASSERT_FALSE(camStd.empty());
-    EXPECT_NEAR(camStd.at<double>(1), result_->cameraStdDev[1], 1e-9);
-    result_->data.exportAs(dir + "/cal.slcalib");
-    result_->data.exportAs(dir + "/cal.m");
+    EXPECT_NEAR(camStd.at<double>(1), R::result_->cameraStdDev[1], 1e-9);
+    R::result_->data.exportAs(dir + "/cal.slcalib");
+    R::result_->data.exportAs(dir + "/cal.m");
     EXPECT_GT(fs::file_size(dir + "/cal.slcalib"), 100u);
     EXPECT_GT(fs::file_size(dir + "/cal.m"), 100u);
 }
 
-TEST_F(RealCalibration, SkullReconstructionMatchesShippedCalibration) {
+void checkSkullReconstructionMatchesShippedCalibration() {
+    using R = RealCalibration;
     const FrameSequence frames = readFrameSequence(test::examplePath("skull_2x3"));
     auto dec = CodecRegistry::instance().createDecoder("PhaseShift2x3", {1824, 1140, CodecDir::Horizontal});
     const DecodedMaps maps = dec->decode(frames);
-    const PointCloud a = Triangulator(*shipped_).triangulate(maps);
-    const PointCloud b = Triangulator(result_->data).triangulate(maps);
+    const PointCloud a = Triangulator(*R::shipped_).triangulate(maps);
+    const PointCloud b = Triangulator(R::result_->data).triangulate(maps);
     std::vector<float> dist;
     for (int y = 0; y < a.xyz.rows; y += 2) {
         const auto* pa = a.xyz.ptr<cv::Vec3f>(y);
@@ -217,36 +224,79 @@ TEST_F(RealCalibration, SkullReconstructionMatchesShippedCalibration) {
     EXPECT_LE(dist[dist.size() / 2], 1.0f) << "median distance mm";
 }
 
-TEST_F(RealCalibration, ResidualImagesShowEveryDetectedView) {
-    for (size_t i = 0; i < result_->views.size(); ++i) {
-        const cv::Mat img = result_->residualImage(i);
-        if (result_->views[i].status == ViewStatus::Used) {
+void checkResidualImagesShowEveryDetectedView() {
+    using R = RealCalibration;
+    for (size_t i = 0; i < R::result_->views.size(); ++i) {
+        const cv::Mat img = R::result_->residualImage(i);
+        if (R::result_->views[i].status == ViewStatus::Used) {
             ASSERT_EQ(img.type(), CV_8UC3);
             EXPECT_EQ(img.size(), cv::Size(1688, 1352));
             // Green (camera) arrows are drawn: some pixels are pure-ish green.
             cv::Mat green;
             cv::inRange(img, cv::Scalar(0, 200, 0), cv::Scalar(40, 255, 40), green);
-            EXPECT_GT(cv::countNonZero(green), 100) << result_->views[i].name;
+            EXPECT_GT(cv::countNonZero(green), 100) << R::result_->views[i].name;
         }
     }
-    EXPECT_TRUE(result_->residualImage(6).empty());  // "eleven": nothing to show
+    EXPECT_TRUE(R::result_->residualImage(6).empty());  // "eleven": nothing to show
 }
 
 // Rows and cols given the other way round describe the same board turned by 90°: the explicit
 // ordering pairs every corner with its own object point, so the calibration is the same
 // (guards against spec §7.1 item 3, the swapped object-point ordering).
-TEST_F(RealCalibration, RowsAndColsSwappedGiveTheSameCalibration) {
+void checkRowsAndColsSwappedGiveTheSameCalibration() {
+    using R = RealCalibration;
     CalibratorOptions o = realOptions();
     std::swap(o.target.rows, o.target.cols);
     Calibrator c(o);
     for (int i = 1; i <= 6; ++i) c.addSequenceFolder(calseq(i));
     const CalibrationResult r = c.calibrate();
     EXPECT_EQ(r.usedViews(), 6);
-    EXPECT_NEAR(r.data.Kc(0, 0) / result_->data.Kc(0, 0), 1.0, 2e-3);
-    EXPECT_NEAR(r.data.Kp(0, 0) / result_->data.Kp(0, 0), 1.0, 2e-3);
-    EXPECT_NEAR(r.data.Kp(0, 2), result_->data.Kp(0, 2), 2.0);
-    EXPECT_LT(rotationAngleDeg(r.data.Rp, result_->data.Rp), 0.05);
-    EXPECT_NEAR(r.data.cam_error, result_->data.cam_error, 0.01);
+    EXPECT_NEAR(r.data.Kc(0, 0) / R::result_->data.Kc(0, 0), 1.0, 2e-3);
+    EXPECT_NEAR(r.data.Kp(0, 0) / R::result_->data.Kp(0, 0), 1.0, 2e-3);
+    EXPECT_NEAR(r.data.Kp(0, 2), R::result_->data.Kp(0, 2), 2.0);
+    EXPECT_LT(rotationAngleDeg(r.data.Rp, R::result_->data.Rp), 0.05);
+    EXPECT_NEAR(r.data.cam_error, R::result_->data.cam_error, 0.01);
+}
+
+// One test case runs every check on the shared calibration: test runners that start a process
+// per test case (ctest) would otherwise calibrate the six views once per check.
+TEST_F(RealCalibration, ShippedSequences) {
+    {
+        SCOPED_TRACE("EveryVisibleBoardIsDetectedAndUsed");
+        checkEveryVisibleBoardIsDetectedAndUsed();
+    }
+    {
+        SCOPED_TRACE("ErrorsWithinBounds");
+        checkErrorsWithinBounds();
+    }
+    {
+        SCOPED_TRACE("AgreesWithShippedCalibration");
+        checkAgreesWithShippedCalibration();
+    }
+    {
+        SCOPED_TRACE("BrokenViewsFailWithClearMessages");
+        checkBrokenViewsFailWithClearMessages();
+    }
+    {
+        SCOPED_TRACE("StandardDeviationsAreSmallAndPositive");
+        checkStandardDeviationsAreSmallAndPositive();
+    }
+    {
+        SCOPED_TRACE("SaveLoadAndExports");
+        checkSaveLoadAndExports();
+    }
+    {
+        SCOPED_TRACE("SkullReconstructionMatchesShippedCalibration");
+        checkSkullReconstructionMatchesShippedCalibration();
+    }
+    {
+        SCOPED_TRACE("ResidualImagesShowEveryDetectedView");
+        checkResidualImagesShowEveryDetectedView();
+    }
+    {
+        SCOPED_TRACE("RowsAndColsSwappedGiveTheSameCalibration");
+        checkRowsAndColsSwappedGiveTheSameCalibration();
+    }
 }
 
 }  // namespace
