@@ -9,10 +9,7 @@
 
 #include "core/util/log.h"
 
-#if __has_include("core/sim/rig.h")
 #include "core/sim/rig.h"
-#define SLAPP_HAVE_SIM 1
-#endif
 
 namespace sl::app {
 
@@ -217,11 +214,7 @@ std::string AppSettings::effectiveCalibrationPath() const {
 std::unique_ptr<QSettings> openSettings() { return std::make_unique<QSettings>(); }
 
 std::string defaultRigDir() {
-#ifdef SLAPP_HAVE_SIM
-    return std::filesystem::path(sl::sim::defaultRigDir()).string();
-#else
-    return (std::filesystem::path(SLSTUDIO_RESOURCE_DIR) / "virtual").string();
-#endif
+    return sl::sim::defaultRigDir();
 }
 
 QString defaultOutputFolder() {

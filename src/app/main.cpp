@@ -1,11 +1,14 @@
 // SLStudio: the desktop application. With no configuration it scans the virtual scene with
 // the virtual scanner; Scan > Start (or --start) shows live point clouds.
+#include <cstdio>
+
 #include <QApplication>
 #include <QCommandLineParser>
 #include <QTimer>
 
 #include "app/cloud_view.h"
 #include "app/main_window.h"
+#include "core/util/log.h"
 
 int main(int argc, char** argv) {
     sl::app::configureSurfaceFormat();  // before the QApplication (VTK's OpenGL needs)
@@ -20,9 +23,14 @@ int main(int argc, char** argv) {
     parser.addVersionOption();
     const QCommandLineOption start("start", "Start scanning as soon as the window is shown.");
     const QCommandLineOption single("single", "Take one scan as soon as the window is shown.");
+    const QCommandLineOption verbose("verbose", "Also print the log on standard error.");
     parser.addOption(start);
     parser.addOption(single);
+    parser.addOption(verbose);
     parser.process(app);
+    if (parser.isSet(verbose))
+        sl::Logger::instance().addSink(
+            [](const sl::LogRecord& r) { std::fprintf(stderr, "%s\n", r.format().c_str()); });
 
     sl::app::MainWindow window;
     window.show();

@@ -21,6 +21,7 @@
 #include <QThread>
 #include <QToolBar>
 
+#include "app/calibration_dialog.h"
 #include "app/cloud_view.h"
 #include "app/panels.h"
 #include "app/pipeline.h"
@@ -32,10 +33,6 @@
 #include "core/util/log.h"
 #include "devices/projector.h"
 
-#if __has_include("app/calibration_dialog.h")
-#include "app/calibration_dialog.h"
-#define SLAPP_HAVE_CALIBRATION_DIALOG 1
-#endif
 
 namespace sl::app {
 
@@ -541,7 +538,6 @@ bool MainWindow::exportCalibration() {
 }
 
 void MainWindow::performCalibration() {
-#ifdef SLAPP_HAVE_CALIBRATION_DIALOG
     auto* dialog = new CalibrationDialog(this);
     dialog->setAttribute(Qt::WA_DeleteOnClose);
     connect(dialog, &CalibrationDialog::calibrationSaved, this, [this](const QString& path) {
@@ -551,10 +547,6 @@ void MainWindow::performCalibration() {
         logInfo("Calibration: now using " + path.toStdString());
     });
     dialog->show();
-#else
-    QMessageBox::information(this, tr("Perform calibration"),
-                             tr("Calibration dialog not available in this build"));
-#endif
 }
 
 PreferencesDialog* MainWindow::createPreferencesDialog() {

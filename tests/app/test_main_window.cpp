@@ -6,6 +6,7 @@
 #include <QtTest>
 
 #include <QAction>
+#include <QDialog>
 #include <QDir>
 #include <QLabel>
 
@@ -17,15 +18,13 @@
 #include <pcl/io/ply_io.h>
 #include <pcl/point_types.h>
 
+#include "app/calibration_dialog.h"
 #include "app/cloud_view.h"
 #include "app/main_window.h"
 #include "app/panels.h"
 #include "app/pipeline.h"
 #include "app_test_support.h"
-#if __has_include("core/sim/virtual_scanner.h")
 #include "core/sim/virtual_scanner.h"
-#define SLAPP_HAVE_SIM 1
-#endif
 
 using namespace sl;
 using namespace sl::app;
@@ -41,7 +40,6 @@ struct SceneTruth {
 const SceneTruth& sceneTruth() {
     static const SceneTruth truth = [] {
         SceneTruth t;
-#ifdef SLAPP_HAVE_SIM
         const sim::VirtualScanner scanner = sim::VirtualScanner::loadDefault();
         const sim::GroundTruth& gt = scanner.groundTruth();
         t.zMin = std::numeric_limits<float>::max();
@@ -54,7 +52,6 @@ const SceneTruth& sceneTruth() {
                 t.zMax = std::max(t.zMax, z);
             }
         t.visible = cv::countNonZero(gt.mask);
-#endif
         return t;
     }();
     return truth;
@@ -83,9 +80,6 @@ class MainWindowTest : public QObject {
 
 private slots:
     void initTestCase() {
-#ifndef SLAPP_HAVE_SIM
-        QFAIL("this build has no virtual scanner (src/core/sim)");
-#endif
         apptest::clearSettings();  // a fresh install: every default
         window_ = std::make_unique<MainWindow>();
         window_->resize(1200, 800);
@@ -122,6 +116,9 @@ private slots:
             QVERIFY2(valid > truth.visible / 2, qPrintable(QString::number(valid)));
             QVERIFY2(valid <= truth.visible * 1.02, qPrintable(QString::number(valid)));
             QCOMPARE(c->display->validPoints, valid);
+            // The view draws a decimated copy within the pipeline's limit.
+            QVERIFY(int(c->display->size()) <= window_->pipeline()->displayLimit());
+            QVERIFY(c->display->size() > 0);
             int inside = 0;
             for (int y = 0; y < c->cloud.xyz.rows; ++y)
                 for (int x = 0; x < c->cloud.xyz.cols; ++x) {
@@ -248,6 +245,27 @@ private slots:
         QCOMPARE(window_->pipeline()->runningThreads(), 0);
     }
 
+    void overExposureTurnsTheHistogramWarningOn() {
+        HistogramPanel* histogram = window_->histogramPanel();
+        QVERIFY(!histogram->warningShown());  // the default exposure does not saturate
+        AppSettings s = window_->settings();
+        const AppSettings saved = s;
+        s.shutterMs = 20 * s.shutterMs;  // 20x the light: most lit pixels clip at 255
+        window_->applySettings(s);
+        const long before = window_->cloudsReceived();
+        window_->startScan();
+        QVERIFY(apptest::waitForClouds(*window_, before, 1, 30000));
+        QVERIFY(apptest::waitFor([&] { return histogram->warningShown(); }, 5000));
+        window_->stopScan();
+        window_->applySettings(saved);
+        // Back to normal exposure: the warning goes away again.
+        const long again = window_->cloudsReceived();
+        window_->startScan();
+        QVERIFY(apptest::waitForClouds(*window_, again, 1, 30000));
+        QVERIFY(apptest::waitFor([&] { return !histogram->warningShown(); }, 5000));
+        window_->stopScan();
+    }
+
     void screenshotShowsTheCloud() {
         QVERIFY(window_->lastCloud());
         QTest::qWait(300);
@@ -263,6 +281,26 @@ private slots:
             }
         QVERIFY2(lit > total / 5, qPrintable(QString("%1 of %2 lit").arg(lit).arg(total)));
 
+        // Colour by depth paints the points with the colour map (shading is grey).
+        auto colourful = [](const QImage& img) {
+            int n = 0;
+            for (int y = 0; y < img.height(); y += 3)
+                for (int x = 0; x < img.width(); x += 3) {
+                    const QRgb p = img.pixel(x, y);
+                    n += std::abs(qRed(p) - qBlue(p)) > 60 ? 1 : 0;
+                }
+            return n;
+        };
+        const int greyColourful = colourful(view);
+        trigger("actionColorDepth");
+        QTest::qWait(100);
+        const int depthColourful = colourful(window_->cloudView()->grabImage());
+        const QString shots = qEnvironmentVariable("SLSTUDIO_SCREENSHOT_DIR");
+        if (!shots.isEmpty()) QVERIFY(window_->grab().save(shots + "/app-depth.png"));
+        trigger("actionColorShading");
+        QVERIFY2(depthColourful > 10 * (greyColourful + 100),
+                 qPrintable(QString("%1 vs %2").arg(depthColourful).arg(greyColourful)));
+
         // The action writes the same view as PNG.
         const QString png = apptest::scratchDir() + "/shot.png";
         window_->setPathHook([&](const QString&, const QString&, bool) { return png; });
@@ -272,8 +310,18 @@ private slots:
         QCOMPARE(saved.size(), view.size());
 
         // For the documentation: the whole window.
-        const QByteArray out = qgetenv("SLSTUDIO_SCREENSHOT");
-        if (!out.isEmpty()) QVERIFY(window_->grab().save(QString::fromLocal8Bit(out)));
+        if (!shots.isEmpty()) QVERIFY(window_->grab().save(shots + "/app-main.png"));
+    }
+
+    void performCalibrationOpensTheDialog() {
+        trigger("actionPerformCalibration");
+        QDialog* dialog = nullptr;
+        QVERIFY(apptest::waitFor([&] {
+            for (QDialog* d : window_->findChildren<QDialog*>())
+                if (qobject_cast<CalibrationDialog*>(d) && d->isVisible()) dialog = d;
+            return dialog != nullptr;
+        }, 5000));
+        dialog->close();
     }
 
     void cleanupTestCase() { window_.reset(); }

@@ -53,6 +53,12 @@ private slots:
         QCOMPARE(listed, registered);
         QVERIFY(!listed.contains("Calibration"));  // internal
         QCOMPARE(combo->currentData().toString(), QString("PhaseShift2x3"));
+        const QString shots = qEnvironmentVariable("SLSTUDIO_SCREENSHOT_DIR");
+        if (!shots.isEmpty()) {
+            dlg->show();
+            QVERIFY(QTest::qWaitForWindowExposed(dlg.get()));
+            QVERIFY(dlg->grab().save(shots + "/app-preferences.png"));
+        }
         auto* cameras = dlg->findChild<QComboBox*>("cameraDeviceCombo");
         QVERIFY(cameras->count() >= 1);
         QCOMPARE(cameras->currentData().toString(), QString("default"));
