@@ -558,9 +558,13 @@ void MainWindow::acceptPreferences(const PreferencesDialog& dialog) {
 }
 
 void MainWindow::applySettings(const AppSettings& s) {
+    // Whether the projector needs its patterns uploaded is learnt when a scan opens it.
+    if (s.projectorBackend != settings_.projectorBackend || s.projectorId != settings_.projectorId)
+        projectorNeedsUpload_ = false;
     settings_ = s;
     settings_.save(*store_);
     refreshRig();
+    updateActions();
     logInfo("Preferences saved: codec " + s.codec + " (" + toString(s.direction) + "), camera " +
             s.cameraBackend + "/" + s.cameraId + ", projector " + s.projectorBackend + "/" +
             s.projectorId + ", trigger delay " + std::to_string(s.triggerDelayMs) + " ms");

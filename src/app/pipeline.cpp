@@ -148,6 +148,8 @@ bool Pipeline::setUp(const AppSettings& settings, const QString& calibrationPath
         std::lock_guard<std::mutex> lock(latestMutex_);
         threadIds_.clear();
     }
+    // A cloud the GUI has not taken from the previous run is not part of this one.
+    cloudBox_.clear();
     watch(decodeThread_);
     watch(triangulateThread_);
     decodeThread_->start();

@@ -5,6 +5,8 @@
 #include <QApplication>
 #include <QtTest>
 
+#include <QAction>
+
 #include <cmath>
 #include <mutex>
 #include <thread>
@@ -54,6 +56,8 @@ Screen& screen() {
 
 class PlaneProjector : public Projector {
 public:
+    explicit PlaneProjector(bool needsUpload = false) : needsUpload_(needsUpload) {}
+    bool requiresPatternUpload() const override { return needsUpload_; }
     ProjectorInfo info() const override { return {"testplane", "0", "Test plane projector"}; }
     cv::Size screenSize() const override { return kScreen; }
     void setPatterns(const std::vector<cv::Mat>& p) override {
@@ -62,7 +66,9 @@ public:
     }
     void displayPattern(int i) override {
         std::lock_guard<std::mutex> lock(screen().mutex);
-        screen().shown = screen().patterns.at(i);
+        if (i < 0 || i >= int(screen().patterns.size()))
+            throw DeviceError("test projector: pattern " + std::to_string(i) + " was never uploaded");
+        screen().shown = screen().patterns[i];
     }
     void displayBlack() override { displayImage(cv::Mat(kScreen, CV_8UC1, cv::Scalar(0))); }
     void displayWhite() override { displayImage(cv::Mat(kScreen, CV_8UC1, cv::Scalar(255))); }
@@ -70,6 +76,9 @@ public:
         std::lock_guard<std::mutex> lock(screen().mutex);
         screen().shown = image;
     }
+
+private:
+    bool needsUpload_;
 };
 
 class PlaneCamera : public Camera {
@@ -127,6 +136,12 @@ SL_REGISTER_PROJECTOR_BACKEND("testplane", "analytic plane (tests)",
                               [] { return std::vector<ProjectorInfo>{{"testplane", "0", "Test plane projector"}}; },
                               [](const std::string&) -> std::unique_ptr<Projector> {
                                   return std::make_unique<PlaneProjector>();
+                              });
+// The same projector, but its patterns must be uploaded beforehand (like a flashed DLP).
+SL_REGISTER_PROJECTOR_BACKEND("testflash", "analytic plane, patterns flashed (tests)",
+                              [] { return std::vector<ProjectorInfo>{{"testflash", "0", "Test flashed projector"}}; },
+                              [](const std::string&) -> std::unique_ptr<Projector> {
+                                  return std::make_unique<PlaneProjector>(true);
                               });
 
 // Median and share of finite points within `tol` mm of the plane.
@@ -245,6 +260,54 @@ private slots:
         QVERIFY(first != nullptr);
         QVERIFY(first->sequence >= 3);
         QVERIFY(pipeline.takeCloud() == nullptr);
+    }
+
+    void patternUploadForProjectorsThatNeedIt() {
+        {
+            std::lock_guard<std::mutex> lock(screen().mutex);
+            screen().patterns.clear();
+        }
+        apptest::clearSettings();
+        MainWindow w;
+        AppSettings s = settings_;
+        s.projectorBackend = "testflash";
+        w.applySettings(s);
+        QAction* upload = w.action("actionUploadScanPatterns");
+        QVERIFY(!upload->isEnabled());  // not known to need it yet
+
+        // The scan does not upload to such a projector: with nothing flashed it fails
+        // cleanly, and the window now offers the upload.
+        int failures = 0;
+        connect(w.pipeline(), &Pipeline::failed, this, [&] { ++failures; });
+        w.startScan();
+        QVERIFY(apptest::waitFor([&] { return !w.pipeline()->isActive(); }, 10000));
+        QCOMPARE(failures, 1);
+        QCOMPARE(w.pipeline()->runningThreads(), 0);
+        QVERIFY(upload->isEnabled());
+        QVERIFY(w.action("actionUploadCalibrationPatterns")->isEnabled());
+
+        upload->trigger();  // runs in the background
+        QVERIFY(apptest::waitFor([&] { return upload->isEnabled(); }, 10000));
+        {
+            std::lock_guard<std::mutex> lock(screen().mutex);
+            QCOMPARE(int(screen().patterns.size()), 6);  // PhaseShift2x3, horizontal
+        }
+        const long before = w.cloudsReceived();
+        w.startScan();
+        QVERIFY(apptest::waitForClouds(w, before, 1, 20000));
+        w.stopScan();
+        double median = 0, within = 0;
+        int valid = 0;
+        planeStats(w.lastCloud()->cloud, &median, &within, &valid, 1.0);
+        QVERIFY(std::abs(median - kPlaneZ) < 0.5);
+
+        // A projector that needs no upload keeps the actions disabled.
+        s.projectorBackend = "testplane";
+        w.applySettings(s);
+        w.startScan();
+        QVERIFY(apptest::waitForClouds(w, w.cloudsReceived(), 1, 20000));
+        w.stopScan();
+        QVERIFY(!upload->isEnabled());
     }
 
     void badCalibrationIsReported() {
