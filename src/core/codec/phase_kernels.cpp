@@ -137,7 +137,7 @@ void harmonicCorrectedPhaseRow(const float* S, const float* C, const float* S1, 
         const float fm = std::sqrt(C[i] * C[i] + S[i] * S[i]) + 1e-20f;
         const float ur = C[i] / fm, ui = S[i] / fm;
         float er = ur, ei = ui;  // current estimate e^{iφ}
-        for (int it = 0; it < 3; ++it) {
+        for (int it = 0; it < 2; ++it) {
             // e^{3iφ}
             const float e2r = er * er - ei * ei, e2i = 2 * er * ei;
             const float e3r = e2r * er - e2i * ei, e3i = e2r * ei + e2i * er;

@@ -93,7 +93,8 @@ void maskEdgeRow(const float* coord, float length, int n, uchar* mask);
 // into the fundamental. Their ratios to the fundamental, r2 and r4, are the same for every
 // full-range sinusoid of the projector, so they are measured on a group with enough steps (N >= 6
 // resolves harmonics 2 and 4 without aliasing) and removed from the 3-step group here:
-//   φ ← arg(F) − arg(1 + r2·e^{−3iφ} + r4·e^{3iφ}), three fixed-point steps.
+//   φ ← arg(F) − arg(1 + r2·e^{−3iφ} + r4·e^{3iφ}), two fixed-point steps (pass zero sums for
+//   a harmonic that is not measured).
 // (S, C): the 3-step group's sums; (S1, C1), (S2, C2), (S4, C4): the reference group's first,
 // second and fourth harmonic sums. Writes φ in [0, 2π).
 void harmonicCorrectedPhaseRow(const float* S, const float* C, const float* S1, const float* C1,
