@@ -11,6 +11,7 @@
 #include <QDockWidget>
 #include <QFile>
 #include <QRegExp>
+#include <QSaveFile>
 #include <QFileDialog>
 #include <QFileInfo>
 #include <QLabel>
@@ -444,10 +445,9 @@ bool MainWindow::saveScreenshot() {
         choosePath(tr("Save screenshot"), tr("PNG image (*.png)"), true, false, "png");
     if (path.isEmpty()) return false;
     const QImage image = view_->grabImage();
-    const QString tmp = path + ".tmp.png";
-    if (image.isNull() || !image.save(tmp, "PNG") ||
-        !(QFile::remove(path) || !QFile::exists(path)) || !QFile::rename(tmp, path)) {
-        QFile::remove(tmp);
+    QSaveFile file(path);  // written to a temporary file, renamed on commit
+    if (image.isNull() || !file.open(QIODevice::WriteOnly) || !image.save(&file, "PNG") ||
+        !file.commit()) {
         logError("Save screenshot: cannot write " + path.toStdString());
         QMessageBox::warning(this, tr("Save screenshot"), tr("Cannot write %1").arg(path));
         return false;
