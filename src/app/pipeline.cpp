@@ -154,6 +154,7 @@ bool Pipeline::setUp(const AppSettings& settings, const QString& calibrationPath
     watch(triangulateThread_);
     decodeThread_->start();
     triangulateThread_->start();
+    QMetaObject::invokeMethod(triangulator_, &TriangulatorWorker::prepare, Qt::QueuedConnection);
     return true;
 }
 

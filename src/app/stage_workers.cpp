@@ -113,6 +113,14 @@ void TriangulatorWorker::post(DecodedPtr maps) {
         QMetaObject::invokeMethod(this, &TriangulatorWorker::drain, Qt::QueuedConnection);
 }
 
+void TriangulatorWorker::prepare() {
+    try {
+        if (!triangulator_) triangulator_ = cache_->get(key_, calibration_);
+    } catch (const std::exception& e) {
+        logStageError(errors_, "Triangulator", e.what());
+    }
+}
+
 void TriangulatorWorker::finishInput() {
     drain();
     emit inputFinished();

@@ -78,6 +78,9 @@ public:
 public slots:
     void post(sl::app::DecodedPtr maps);
     void finishInput();
+    // Builds (or fetches from the cache) the triangulator, so the first sequence need not
+    // wait for it.
+    void prepare();
 
 signals:
     void cloudReady(sl::app::CloudPtr cloud);
