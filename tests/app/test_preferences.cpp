@@ -6,13 +6,16 @@
 
 #include <QCheckBox>
 #include <QComboBox>
+#include <QMessageBox>
 #include <QSpinBox>
+#include <QTimer>
 
 #include "app/app_settings.h"
 #include "app/main_window.h"
 #include "app/panels.h"
 #include "app/preferences_dialog.h"
 #include "app_test_support.h"
+#include "core/calibration/calibration_data.h"
 #include "core/codec/codec.h"
 
 using namespace sl;
@@ -84,6 +87,53 @@ private slots:
         QCOMPARE(dlg->findChild<QComboBox*>("codecCombo")->currentData().toString(),
                  QString("GrayCode"));
         QCOMPARE(dlg->findChild<QSpinBox*>("delaySpin")->value(), 75);
+    }
+
+    void exportAndLoadCalibration() {
+        MainWindow w;
+        const CalibrationData original =
+            CalibrationData::load(w.settings().effectiveCalibrationPath());
+        const QString dir = apptest::scratchDir();
+        for (const char* ext : {"xml", "slcalib", "m"}) {
+            const QString path = dir + "/exported." + ext;
+            w.setPathHook([&](const QString&, const QString&, bool) { return path; });
+            QVERIFY(w.exportCalibration());
+            QVERIFY2(QFileInfo(path).size() > 100, ext);
+        }
+        // The exported XML reads back as the same rig, and loading it makes it the one in use.
+        w.setPathHook([&](const QString&, const QString&, bool) { return dir + "/exported.xml"; });
+        QVERIFY(w.loadCalibration());
+        QCOMPARE(w.settings().calibrationPath, QFileInfo(dir + "/exported.xml").absoluteFilePath());
+        const CalibrationData back = CalibrationData::load((dir + "/exported.xml").toStdString());
+        QVERIFY(cv::norm(cv::Mat(back.Kc), cv::Mat(original.Kc)) < 1e-3);
+        QVERIFY(cv::norm(cv::Mat(back.Tp), cv::Mat(original.Tp)) < 1e-3);
+        QCOMPARE(back.frameSize(), original.frameSize());
+
+        // A file that is not a calibration is refused with the file named, and the current
+        // calibration stays.
+        const QString bad = dir + "/not_a_calibration.xml";
+        {
+            QFile f(bad);
+            QVERIFY(f.open(QIODevice::WriteOnly));
+            f.write("<?xml version=\"1.0\"?><opencv_storage></opencv_storage>");
+        }
+        QTimer closer;  // accepts the warning box
+        int boxes = 0;
+        connect(&closer, &QTimer::timeout, [&] {
+            for (QWidget* top : QApplication::topLevelWidgets())
+                if (auto* box = qobject_cast<QMessageBox*>(top); box && box->isVisible()) {
+                    ++boxes;
+                    box->accept();
+                }
+        });
+        closer.start(20);
+        w.setPathHook([&](const QString&, const QString&, bool) { return bad; });
+        QVERIFY(!w.loadCalibration());
+        closer.stop();
+        QCOMPARE(boxes, 1);
+        QCOMPARE(w.settings().calibrationPath, QFileInfo(dir + "/exported.xml").absoluteFilePath());
+        w.logPanel()->flush();
+        QVERIFY(w.logPanel()->toPlainText().contains("not_a_calibration.xml"));
     }
 
     void corruptValuesFallBackWithALogLine() {
