@@ -56,22 +56,32 @@ void planeRow(const float* __restrict rays, const float* __restrict coord,
 }
 
 // Both directions: lambda minimising the squared distances of X = lambda*d to the two planes.
+// The distance of the solution to either plane, converted to projector pixels, measures how
+// far (up, vp) lies from the pixel's epipolar line; beyond maxEpipolar the point is rejected.
 SL_SIMD_CLONES
 void twoPlaneRow(const float* __restrict rays, const float* __restrict up,
                  const float* __restrict vp, const uchar* __restrict mask, int n, PlaneCoeffs u,
-                 PlaneCoeffs v, float zmin, float zmax, float* __restrict out) {
+                 PlaneCoeffs v, float fp, float maxEpipolar, float zmin, float zmax,
+                 float* __restrict out) {
     for (int x = 0; x < n; ++x) {
         const float dx = rays[2 * x], dy = rays[2 * x + 1];
-        const float cu = up[x], cv = vp[x];
+        const float cu = up[x], cvv = vp[x];
         const float nu0 = u.a0 + cu * u.b0, nu1 = u.a1 + cu * u.b1, nu2 = u.a2 + cu * u.b2;
         const float ou = u.a3 + cu * u.b3;
-        const float nv0 = v.a0 + cv * v.b0, nv1 = v.a1 + cv * v.b1, nv2 = v.a2 + cv * v.b2;
-        const float ov = v.a3 + cv * v.b3;
+        const float nv0 = v.a0 + cvv * v.b0, nv1 = v.a1 + cvv * v.b1, nv2 = v.a2 + cvv * v.b2;
+        const float ov = v.a3 + cvv * v.b3;
         const float su = nu0 * dx + nu1 * dy + nu2, sv = nv0 * dx + nv1 * dy + nv2;
         const float wu = 1.f / (nu0 * nu0 + nu1 * nu1 + nu2 * nu2);
         const float wv = 1.f / (nv0 * nv0 + nv1 * nv1 + nv2 * nv2);
         const float z = -(wu * su * ou + wv * sv * ov) / (wu * su * su + wv * sv * sv);
-        const bool ok = (mask[x] != 0) & (z > zmin) & (z < zmax);
+        // Squared plane distances (mm^2) and the projector depth of the point: one projector
+        // pixel spans zp / fp mm there.
+        const float ru = su * z + ou, rv = sv * z + ov;
+        const float zp = -(z * (u.b0 * dx + u.b1 * dy + u.b2) + u.b3);
+        const float lim = maxEpipolar * zp / fp;
+        const float lim2 = lim * lim;
+        const bool consistent = (ru * ru * wu < lim2) & (rv * rv * wv < lim2);
+        const bool ok = (mask[x] != 0) & (z > zmin) & (z < zmax) & consistent;
         out[3 * x] = ok ? z * dx : kNaN;
         out[3 * x + 1] = ok ? z * dy : kNaN;
         out[3 * x + 2] = ok ? z : kNaN;
@@ -86,7 +96,10 @@ cv::Point2d undistortNormalised(cv::Point2d d, const cv::Vec<double, 5>& k) {
         const double radial = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
         const double tx = 2 * k[2] * p.x * p.y + k[3] * (r2 + 2 * p.x * p.x);
         const double ty = k[2] * (r2 + 2 * p.y * p.y) + 2 * k[3] * p.x * p.y;
-        p = {(d.x - tx) / radial, (d.y - ty) / radial};
+        const cv::Point2d next((d.x - tx) / radial, (d.y - ty) / radial);
+        const double change = std::fabs(next.x - p.x) + std::fabs(next.y - p.y);
+        p = next;
+        if (change < 1e-10) break;  // ~1e-7 projector px
     }
     return p;
 }
@@ -199,9 +212,19 @@ void Triangulator::Impl::correctRow(int y, const DecodedMaps& maps, float* out) 
             if (hasU) addPlane(0, ideal.x);
             if (hasV) addPlane(1, ideal.y);
             const double z = -num / den;
+            const double change = std::fabs(z - X[2]);
             X = z * d;
+            if (change < 1e-5) break;  // mm
         }
-        const bool ok = X[2] > opt.minDepth && X[2] < opt.maxDepth;
+        bool ok = X[2] > opt.minDepth && X[2] < opt.maxDepth;
+        if (ok && hasU && hasV) {
+            // Epipolar consistency on the undistorted pair (see twoPlaneRow).
+            const cv::Point2d ideal = idealProjector(up[x], vp[x]);
+            const cv::Vec3d P = cal.Rp * X + cal.Tp;
+            const double pu = cal.Kp(0, 0) * P[0] / P[2] + cal.Kp(0, 1) * P[1] / P[2] + cal.Kp(0, 2);
+            const double pv = cal.Kp(1, 1) * P[1] / P[2] + cal.Kp(1, 2);
+            ok = std::hypot(pu - ideal.x, pv - ideal.y) < opt.maxEpipolarError;
+        }
         out[3 * x] = ok ? static_cast<float>(X[0]) : kNaN;
         out[3 * x + 1] = ok ? static_cast<float>(X[1]) : kNaN;
         out[3 * x + 2] = ok ? static_cast<float>(X[2]) : kNaN;
@@ -237,7 +260,10 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
             float* o = out.xyz.ptr<float>(y);
             if (hasU && hasV)
                 twoPlaneRow(rays, maps.up.ptr<float>(y), maps.vp.ptr<float>(y), mask, size.width,
-                            m.planeU, m.planeV, m.opt.minDepth, m.opt.maxDepth, o);
+                            m.planeU, m.planeV, static_cast<float>(m.cal.Kp(0, 0)),
+                            // distorted pairs are checked after their correction
+                            correct ? 1e30f : m.opt.maxEpipolarError, m.opt.minDepth,
+                            m.opt.maxDepth, o);
             else if (hasU)
                 planeRow(rays, maps.up.ptr<float>(y), mask, size.width, m.planeU, m.opt.minDepth,
                          m.opt.maxDepth, o);

@@ -30,6 +30,10 @@ struct TriangulatorOptions {
     // the camera and near-parallel ray/plane intersections).
     float minDepth = 1.0f;
     float maxDepth = 1.0e5f;
+    // With both up and vp: a decoded (up, vp) pair must lie on the camera pixel's epipolar
+    // line; points whose pair is farther from it than this (projector pixels) are invalid.
+    // This catches an unwrapping error in one of the two directions.
+    float maxEpipolarError = 3.0f;
 };
 
 class Triangulator {
