@@ -24,7 +24,7 @@ namespace sl::kernels {
 constexpr float kPi = 3.14159265358979f;
 constexpr float kTwoPi = 6.28318530717959f;
 
-// atan2(y, x) mapped to [0, 2π), branch-free. Maximum error 2e-6 rad (checked in
+// atan2(y, x) mapped to [0, 2π), branch-free. Maximum error 2.2e-6 rad measured, below 2e-5 (in
 // tests/codecs/test_phase_kernels.cpp against std::atan2 over the full circle).
 inline float atan2p(float y, float x) {
     const float ax = x < 0 ? -x : x;

@@ -1,0 +1,85 @@
+// Unit tests of the shared per-pixel kernels (core/codec/phase_kernels.h).
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "core/codec/phase_kernels.h"
+
+namespace sl::kernels {
+namespace {
+
+TEST(PhaseKernels, Atan2pMatchesStdAtan2OverTheCircle) {
+    double worst = 0;
+    for (int i = 0; i < 200000; ++i) {
+        const double a = 2 * CV_PI * i / 200000.0;
+        for (double r : {1e-3, 1.0, 300.0}) {
+            const float y = static_cast<float>(r * std::sin(a)), x = static_cast<float>(r * std::cos(a));
+            double ref = std::atan2(double(y), double(x));
+            if (ref < 0) ref += 2 * CV_PI;
+            double d = std::abs(atan2p(y, x) - ref);
+            d = std::min(d, 2 * CV_PI - d);
+            worst = std::max(worst, d);
+        }
+    }
+    EXPECT_LT(worst, 2e-5);  // the polynomial's documented accuracy (plus float rounding)
+    std::printf("[ kernels ] atan2p max error %.2e rad\n", worst);
+}
+
+TEST(PhaseKernels, StepWeightsRecoverPhaseAmplitudeAndMeanForAnyShifts) {
+    for (const auto& deltas : {std::vector<double>{0, 2 * CV_PI / 3, 4 * CV_PI / 3},
+                               std::vector<double>{0, -2 * CV_PI / 3, -4 * CV_PI / 3},
+                               std::vector<double>{0, 0.5 * CV_PI, CV_PI, 1.5 * CV_PI, 0.3}}) {
+        const StepWeights w = StepWeights::fromShifts(deltas);
+        const double A = 97.0, B = 61.0, phi = 2.1;
+        float S = 0, C = 0, M = 0;
+        for (int k = 0; k < w.size(); ++k) {
+            const double I = A + B * std::cos(phi - deltas[k]);
+            S += w.s[k] * I;
+            C += w.c[k] * I;
+            M += w.a[k] * I;
+        }
+        EXPECT_NEAR(atan2p(S, C), phi, 1e-4);
+        EXPECT_NEAR(std::hypot(S, C), B, 1e-3);
+        EXPECT_NEAR(M, A, 1e-3);
+    }
+    EXPECT_THROW(StepWeights::fromShifts({0, 1}), std::exception);
+}
+
+// Guards against the original's unwrapWithCue, which clamped instead of testing consistency.
+TEST(PhaseKernels, UnwrapMasksInconsistentCoarseEstimates) {
+    const float period = 57.0f;
+    const float truth[4] = {100.3f, 400.9f, 1000.1f, 10.0f};
+    const float coarse[4] = {103.0f, 390.0f, 1000.1f + 0.3f * period, -30.0f};
+    float phase[4], out[4];
+    uchar mask[4] = {255, 255, 255, 255};
+    for (int i = 0; i < 4; ++i) phase[i] = kTwoPi * std::fmod(truth[i], period) / period;
+    unwrapRow(phase, coarse, period, 31, 4, out, mask);
+    EXPECT_NEAR(out[0], truth[0], 1e-3);
+    EXPECT_EQ(mask[0], 255);
+    EXPECT_NEAR(out[1], truth[1], 1e-3);  // 11 px off: within a quarter period
+    EXPECT_EQ(mask[1], 255);
+    EXPECT_EQ(mask[2], 0);  // 0.3 periods off: inconsistent
+    EXPECT_EQ(mask[3], 0);  // period index -1: outside the screen
+}
+
+TEST(PhaseKernels, GrayCodeRoundTripsEveryValue) {
+    for (uint32_t c = 0; c < 4096; ++c) EXPECT_EQ(grayDecode(grayEncode(c)), c);
+    std::vector<uint16_t> codes(2048);
+    for (int c = 0; c < 2048; ++c) codes[c] = static_cast<uint16_t>(grayEncode(c));
+    grayDecodeRow(codes.data(), 2048);
+    for (int c = 0; c < 2048; ++c) ASSERT_EQ(codes[c], c);
+}
+
+TEST(PhaseKernels, PhaseVectorFollowsTheSpec) {
+    const cv::Mat r = phaseRowPattern(1824, 2 * CV_PI / 3, 1824 / 16.0);
+    ASSERT_EQ(r.size(), cv::Size(1824, 1));
+    for (int i : {0, 17, 500, 1823}) {
+        const double v = 255 * 0.5 * (1 + std::cos(2 * CV_PI * i / 114.0 - 2 * CV_PI / 3));
+        EXPECT_NEAR(r.at<uchar>(0, i), std::floor(v), 1.0);
+        EXPECT_LE(r.at<uchar>(0, i), v + 1e-3);  // truncation, never rounding up
+    }
+}
+
+}  // namespace
+}  // namespace sl::kernels
