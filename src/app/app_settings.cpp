@@ -1,15 +1,13 @@
 #include "app/app_settings.h"
 
-#include <algorithm>
-#include <filesystem>
-
 #include <QDir>
 #include <QFileInfo>
 #include <QStandardPaths>
-
-#include "core/util/log.h"
+#include <algorithm>
+#include <filesystem>
 
 #include "core/sim/rig.h"
+#include "core/util/log.h"
 
 namespace sl::app {
 
@@ -58,8 +56,7 @@ int readInt(QSettings& s, const char* key, int def, int lo, int hi) {
     const int i = v.toString().toInt(&ok);
     if (!ok || i < lo || i > hi) {
         rejected(key, v,
-                 "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                     "]",
+                 "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
                  std::to_string(def));
         return def;
     }
@@ -145,8 +142,7 @@ AppSettings AppSettings::load(QSettings& s) {
             else if (t == "single")
                 a.continuous = false;
             else
-                rejected(keys::acquisition, v, "expected 'continuous' or 'single'",
-                         "continuous");
+                rejected(keys::acquisition, v, "expected 'continuous' or 'single'", "continuous");
         }
     }
     a.writeFrames = readBool(s, keys::writeFrames, d.writeFrames);
@@ -185,8 +181,7 @@ void AppSettings::save(QSettings& s) const {
     s.setValue(keys::gain, gain);
     s.setValue(keys::projectorBackend, QString::fromStdString(projectorBackend));
     s.setValue(keys::projectorId, QString::fromStdString(projectorId));
-    s.setValue(keys::triggerMode,
-               triggerMode == TriggerMode::Hardware ? "hardware" : "software");
+    s.setValue(keys::triggerMode, triggerMode == TriggerMode::Hardware ? "hardware" : "software");
     s.setValue(keys::triggerDelay, triggerDelayMs);
     s.setValue(keys::triggerShift, triggerShift);
     s.setValue(keys::acquisition, continuous ? "continuous" : "single");
@@ -211,7 +206,9 @@ std::string AppSettings::effectiveCalibrationPath() const {
     return (std::filesystem::path(rig) / "calibration.xml").string();
 }
 
-std::unique_ptr<QSettings> openSettings() { return std::make_unique<QSettings>(); }
+std::unique_ptr<QSettings> openSettings() {
+    return std::make_unique<QSettings>();
+}
 
 std::string defaultRigDir() {
     return sl::sim::defaultRigDir();

@@ -4,11 +4,10 @@
 // with a warning in the log naming the key and the rejected value.
 #pragma once
 
-#include <memory>
-#include <string>
-
 #include <QSettings>
 #include <QString>
+#include <memory>
+#include <string>
 
 #include "core/codec/codec.h"
 #include "devices/camera.h"

@@ -1,17 +1,5 @@
 #include "app/cloud_view.h"
 
-#include <algorithm>
-#include <chrono>
-#include <cmath>
-#include <cstdio>
-#include <functional>
-#include <numeric>
-
-#include <QOpenGLContext>
-#include <QOpenGLFunctions>
-#include <QSurfaceFormat>
-#include <QVBoxLayout>
-
 #include <QVTKOpenGLNativeWidget.h>
 #include <vtkActor.h>
 #include <vtkAxesActor.h>
@@ -37,6 +25,17 @@
 #include <vtkTextActor.h>
 #include <vtkTextProperty.h>
 
+#include <QOpenGLContext>
+#include <QOpenGLFunctions>
+#include <QSurfaceFormat>
+#include <QVBoxLayout>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <numeric>
+
 namespace sl::app {
 
 void configureSurfaceFormat() {
@@ -48,12 +47,12 @@ namespace {
 // The VTK widget, with hooks for context creation (to learn the renderer) and for timing
 // each paint.
 class RenderWidget : public QVTKOpenGLNativeWidget {
-public:
+  public:
     using QVTKOpenGLNativeWidget::QVTKOpenGLNativeWidget;
     std::function<void()> onInitialized;
     std::function<void(double)> onPainted;
 
-protected:
+  protected:
     void initializeGL() override {
         QVTKOpenGLNativeWidget::initializeGL();
         if (onInitialized) onInitialized();
@@ -79,9 +78,8 @@ vtkSmartPointer<vtkAxesActor> makeAxes(const char* name, double length, bool lab
         axes->SetXAxisLabelText("x");
         axes->SetYAxisLabelText("y");
         axes->SetZAxisLabelText("z");
-        for (vtkCaptionActor2D* c :
-             {axes->GetXAxisCaptionActor2D(), axes->GetYAxisCaptionActor2D(),
-              axes->GetZAxisCaptionActor2D()}) {
+        for (vtkCaptionActor2D* c : {axes->GetXAxisCaptionActor2D(), axes->GetYAxisCaptionActor2D(),
+                                     axes->GetZAxisCaptionActor2D()}) {
             c->GetTextActor()->SetTextScaleModeToNone();
             c->GetCaptionTextProperty()->SetFontSize(13);
             c->GetCaptionTextProperty()->ShadowOff();
@@ -277,7 +275,9 @@ void CloudView::setCloud(std::shared_ptr<const DisplayCloud> cloud) {
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-std::shared_ptr<const DisplayCloud> CloudView::cloud() const { return impl_->cloud; }
+std::shared_ptr<const DisplayCloud> CloudView::cloud() const {
+    return impl_->cloud;
+}
 
 void CloudView::setRig(const CalibrationData& c) {
     Impl& d = *impl_;
@@ -305,12 +305,22 @@ void CloudView::setColorByDepth(bool depth) {
     impl_->window->Render();
 }
 
-bool CloudView::colorByDepth() const { return impl_->colorByDepth; }
-QString CloudView::renderer() const { return impl_->rendererName; }
-bool CloudView::softwareRenderer() const { return impl_->software; }
-double CloudView::lastRenderMs() const { return impl_->lastRenderMs; }
+bool CloudView::colorByDepth() const {
+    return impl_->colorByDepth;
+}
+QString CloudView::renderer() const {
+    return impl_->rendererName;
+}
+bool CloudView::softwareRenderer() const {
+    return impl_->software;
+}
+double CloudView::lastRenderMs() const {
+    return impl_->lastRenderMs;
+}
 
-QImage CloudView::grabImage() { return impl_->widget->grabFramebuffer(); }
+QImage CloudView::grabImage() {
+    return impl_->widget->grabFramebuffer();
+}
 
 void CloudView::resetView() {
     Impl& d = *impl_;

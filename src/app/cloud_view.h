@@ -3,10 +3,9 @@
 // unit of the application that includes VTK (an OpenGL VTK widget inside a plain QWidget).
 #pragma once
 
-#include <memory>
-
 #include <QImage>
 #include <QWidget>
+#include <memory>
 
 #include "app/payloads.h"
 #include "core/calibration/calibration_data.h"
@@ -19,7 +18,7 @@ void configureSurfaceFormat();
 
 class CloudView : public QWidget {
     Q_OBJECT
-public:
+  public:
     explicit CloudView(QWidget* parent = nullptr);
     ~CloudView() override;
 
@@ -41,16 +40,16 @@ public:
     // Last render time in milliseconds.
     double lastRenderMs() const;
 
-public slots:
+  public slots:
     // Looks along the camera's optical axis (+z, y down) and fits the cloud and both frames.
     void resetView();
 
-signals:
+  signals:
     // After a render that showed a cloud given to setCloud(), with the render time.
     void cloudDisplayed(double renderMs);
     void rendererKnown(QString renderer, bool software);
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

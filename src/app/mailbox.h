@@ -13,7 +13,7 @@ namespace sl::app {
 
 template <class T>
 class LatestMailbox {
-public:
+  public:
     // Stores `value`; returns true when the slot was empty (the consumer must be woken).
     bool put(T value) {
         std::lock_guard<std::mutex> lock(mutex_);
@@ -44,7 +44,7 @@ public:
     // Items replaced before anyone took them.
     long dropped() const { return dropped_.load(std::memory_order_relaxed); }
 
-private:
+  private:
     mutable std::mutex mutex_;
     std::optional<T> slot_;
     std::atomic<long> dropped_{0};

@@ -1,10 +1,9 @@
 // SLStudio: the desktop application. With no configuration it scans the virtual scene with
 // the virtual scanner; Scan > Start (or --start) shows live point clouds.
-#include <cstdio>
-
 #include <QApplication>
 #include <QCommandLineParser>
 #include <QTimer>
+#include <cstdio>
 
 #include "app/cloud_view.h"
 #include "app/main_window.h"

@@ -1,8 +1,5 @@
 #include "app/main_window.h"
 
-#include <algorithm>
-#include <filesystem>
-
 #include <QAction>
 #include <QActionGroup>
 #include <QApplication>
@@ -10,17 +7,19 @@
 #include <QDir>
 #include <QDockWidget>
 #include <QFile>
-#include <QRegExp>
-#include <QSaveFile>
 #include <QFileDialog>
 #include <QFileInfo>
 #include <QLabel>
 #include <QMenuBar>
 #include <QMessageBox>
+#include <QRegExp>
+#include <QSaveFile>
 #include <QSettings>
 #include <QStatusBar>
 #include <QThread>
 #include <QToolBar>
+#include <algorithm>
+#include <filesystem>
 
 #include "app/calibration_dialog.h"
 #include "app/cloud_view.h"
@@ -34,12 +33,15 @@
 #include "core/util/log.h"
 #include "devices/projector.h"
 
-
 namespace sl::app {
 
 namespace {
-QIcon icon(const char* name) { return QIcon(QString(":/icons/%1.svg").arg(name)); }
-QString fmt(double v, int decimals = 1) { return QString::number(v, 'f', decimals); }
+QIcon icon(const char* name) {
+    return QIcon(QString(":/icons/%1.svg").arg(name));
+}
+QString fmt(double v, int decimals = 1) {
+    return QString::number(v, 'f', decimals);
+}
 }  // namespace
 
 MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), store_(openSettings()) {
@@ -104,11 +106,13 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), store_(openSettin
     refreshRig();
     updateActions();
     logInfo("SLStudio ready: camera " + settings_.cameraBackend + "/" + settings_.cameraId +
-            ", projector " + settings_.projectorBackend + "/" + settings_.projectorId +
-            ", codec " + settings_.codec);
+            ", projector " + settings_.projectorBackend + "/" + settings_.projectorId + ", codec " +
+            settings_.codec);
 }
 
-MainWindow::~MainWindow() { pipeline_->stop(); }
+MainWindow::~MainWindow() {
+    pipeline_->stop();
+}
 
 void MainWindow::closeEvent(QCloseEvent* e) {
     pipeline_->stop();
@@ -159,8 +163,8 @@ void MainWindow::buildActions() {
          [this] { loadCalibration(); });
     make("actionExportCalibration", tr("&Export calibration..."), nullptr, QKeySequence(),
          [this] { exportCalibration(); });
-    make("actionPerformCalibration", tr("&Perform calibration..."), "calibration",
-         QKeySequence(), [this] { performCalibration(); });
+    make("actionPerformCalibration", tr("&Perform calibration..."), "calibration", QKeySequence(),
+         [this] { performCalibration(); });
     make("actionUploadScanPatterns", tr("Upload &scan patterns"), nullptr, QKeySequence(),
          [this] { uploadPatterns(false); });
     make("actionUploadCalibrationPatterns", tr("Upload &calibration patterns"), nullptr,
@@ -184,12 +188,12 @@ void MainWindow::buildActions() {
                                store_->setValue(keys::colorBy, "shading");
                                view_->setColorByDepth(false);
                            });
-    auto* byDepth = make("actionColorDepth", tr("Colour by &depth"), nullptr,
-                         QKeySequence(Qt::Key_2), [this] {
-                             settings_.colorByDepth = true;
-                             store_->setValue(keys::colorBy, "depth");
-                             view_->setColorByDepth(true);
-                         });
+    auto* byDepth =
+        make("actionColorDepth", tr("Colour by &depth"), nullptr, QKeySequence(Qt::Key_2), [this] {
+            settings_.colorByDepth = true;
+            store_->setValue(keys::colorBy, "depth");
+            view_->setColorByDepth(true);
+        });
     for (QAction* a : {byShading, byDepth}) {
         a->setCheckable(true);
         group->addAction(a);
@@ -218,7 +222,8 @@ void MainWindow::buildDocks() {
     vp_->setObjectName("vpPanel");
     shading_->setObjectName("shadingPanel");
 
-    QDockWidget* h = addPanel(tr("Histogram"), "dockHistogram", histogram_, Qt::RightDockWidgetArea);
+    QDockWidget* h =
+        addPanel(tr("Histogram"), "dockHistogram", histogram_, Qt::RightDockWidgetArea);
     QDockWidget* f = addPanel(tr("Camera frames"), "dockFrames", frames_, Qt::RightDockWidgetArea);
     QDockWidget* u = addPanel(tr("Decoded up"), "dockUp", up_, Qt::RightDockWidgetArea);
     QDockWidget* v = addPanel(tr("Decoded vp"), "dockVp", vp_, Qt::RightDockWidgetArea);
@@ -240,15 +245,18 @@ void MainWindow::buildMenus() {
     app->addAction(action("actionQuit"));
 
     QMenu* scan = menuBar()->addMenu(tr("S&can"));
-    for (const char* n : {"actionStart", "actionStop", "actionSingleScan"}) scan->addAction(action(n));
+    for (const char* n : {"actionStart", "actionStop", "actionSingleScan"})
+        scan->addAction(action(n));
     scan->addSeparator();
-    for (const char* n : {"actionSavePointCloud", "actionSaveScreenshot", "actionSaveFrameSequence"})
+    for (const char* n :
+         {"actionSavePointCloud", "actionSaveScreenshot", "actionSaveFrameSequence"})
         scan->addAction(action(n));
     scan->addSeparator();
     scan->addAction(action("actionReconstructFolder"));
 
     QMenu* cal = menuBar()->addMenu(tr("&Calibration"));
-    for (const char* n : {"actionLoadCalibration", "actionExportCalibration", "actionPerformCalibration"})
+    for (const char* n :
+         {"actionLoadCalibration", "actionExportCalibration", "actionPerformCalibration"})
         cal->addAction(action(n));
 
     QMenu* proj = menuBar()->addMenu(tr("&Projector"));
@@ -303,9 +311,9 @@ void MainWindow::updateStatus() {
     rateLabel_->setText(tr("PCPS: %1").arg(fmt(cloudRate(), 2)));
     if (lastCloud_) {
         const StageTimes& t = lastCloud_->times;
-        timesLabel_->setText(tr("capture %1 ms | decode %2 ms | triangulate %3 ms | render %4 ms")
-                                 .arg(fmt(t.captureMs), fmt(t.decodeMs), fmt(t.triangulateMs),
-                                      fmt(lastRenderMs_)));
+        timesLabel_->setText(
+            tr("capture %1 ms | decode %2 ms | triangulate %3 ms | render %4 ms")
+                .arg(fmt(t.captureMs), fmt(t.decodeMs), fmt(t.triangulateMs), fmt(lastRenderMs_)));
     }
 }
 
@@ -374,7 +382,9 @@ void MainWindow::startWith(AppSettings s) {
     updateActions();
 }
 
-void MainWindow::startScan() { startWith(settings_); }
+void MainWindow::startScan() {
+    startWith(settings_);
+}
 
 void MainWindow::singleScan() {
     AppSettings s = settings_;
@@ -396,8 +406,8 @@ QString MainWindow::choosePath(const QString& caption, const QString& filters, b
         path = QFileDialog::getExistingDirectory(this, caption, settings_.outputFolder);
     } else if (save) {
         QString selected;
-        path = QFileDialog::getSaveFileName(this, caption, settings_.outputFolder, filters,
-                                            &selected);
+        path =
+            QFileDialog::getSaveFileName(this, caption, settings_.outputFolder, filters, &selected);
         // Append the suffix of the chosen filter when the name has none.
         if (!path.isEmpty() && QFileInfo(path).suffix().isEmpty()) {
             const int star = selected.indexOf("*.");
@@ -420,9 +430,9 @@ bool MainWindow::savePointCloud() {
         statusBar()->showMessage(tr("No point cloud to save yet"), 5000);
         return false;
     }
-    const QString path = choosePath(tr("Save point cloud"),
-                                    tr("PLY point cloud (*.ply);;PCD point cloud (*.pcd)"),
-                                    true, false, "ply");
+    const QString path =
+        choosePath(tr("Save point cloud"), tr("PLY point cloud (*.ply);;PCD point cloud (*.pcd)"),
+                   true, false, "ply");
     if (path.isEmpty()) return false;
     try {
         QApplication::setOverrideCursor(Qt::WaitCursor);
@@ -477,8 +487,8 @@ bool MainWindow::saveFrameSequence() {
 }
 
 bool MainWindow::reconstructFromFolder() {
-    const QString dir = choosePath(tr("Reconstruct the frame sequence in folder"), QString(),
-                                   false, true);
+    const QString dir =
+        choosePath(tr("Reconstruct the frame sequence in folder"), QString(), false, true);
     if (dir.isEmpty()) return false;
     try {
         FrameSequence frames = readFrameSequence(dir.toStdString());
@@ -502,7 +512,8 @@ bool MainWindow::reconstructFromFolder() {
 }
 
 bool MainWindow::loadCalibration() {
-    const QString path = choosePath(tr("Load calibration"), tr("Calibration (*.xml)"), false, false);
+    const QString path =
+        choosePath(tr("Load calibration"), tr("Calibration (*.xml)"), false, false);
     if (path.isEmpty()) return false;
     try {
         const CalibrationData c = CalibrationData::load(path.toStdString());
@@ -584,7 +595,8 @@ void MainWindow::uploadPatterns(bool calibrationPatterns) {
     const CodecDir dir = calibrationPatterns ? CodecDir::Both : s.direction;
     QThread* worker = QThread::create([s, codec, dir] {
         try {
-            auto projector = ProjectorRegistry::instance().create(s.projectorBackend, s.projectorId);
+            auto projector =
+                ProjectorRegistry::instance().create(s.projectorBackend, s.projectorId);
             const cv::Size screen = projector->screenSize();
             auto encoder = CodecRegistry::instance().createEncoder(
                 codec, CodecParams{screen.width, screen.height, dir});

@@ -3,13 +3,12 @@
 // application, and a status bar with the cloud rate and the per-stage times.
 #pragma once
 
-#include <deque>
-#include <functional>
-#include <memory>
-
 #include <QElapsedTimer>
 #include <QMainWindow>
 #include <QTimer>
+#include <deque>
+#include <functional>
+#include <memory>
 
 #include "app/app_settings.h"
 #include "app/payloads.h"
@@ -30,15 +29,15 @@ class PreferencesDialog;
 
 class MainWindow : public QMainWindow {
     Q_OBJECT
-public:
+  public:
     explicit MainWindow(QWidget* parent = nullptr);
     ~MainWindow() override;
 
     // File choosers go through this hook when set (tests; scripted use). It receives the
     // dialog caption, the name filters and whether a folder (not a file) is wanted, and
     // returns the chosen path or an empty string for "cancel".
-    using PathHook = std::function<QString(const QString& caption, const QString& filters,
-                                           bool folder)>;
+    using PathHook =
+        std::function<QString(const QString& caption, const QString& filters, bool folder)>;
     void setPathHook(PathHook hook) { pathHook_ = std::move(hook); }
 
     Pipeline* pipeline() const { return pipeline_; }
@@ -59,7 +58,7 @@ public:
     void acceptPreferences(const PreferencesDialog& dialog);
     void applySettings(const AppSettings& s);
 
-public slots:
+  public slots:
     void startScan();
     void stopScan();
     void singleScan();
@@ -72,13 +71,13 @@ public slots:
     void performCalibration();
     void showPreferences();
 
-signals:
+  signals:
     void cloudReceived();
 
-protected:
+  protected:
     void closeEvent(QCloseEvent* e) override;
 
-private:
+  private:
     void buildActions();
     void buildDocks();
     void buildMenus();

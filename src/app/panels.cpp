@@ -46,8 +46,8 @@ void HistogramPanel::setHistogram(const QImage& histogram, double saturatedFract
     image_->setImage(histogram);
     const QString pct = QString::number(100.0 * saturatedFraction, 'f', 2);
     if (saturatedFraction > 0.005) {
-        status_->setText(tr("Over-exposed: %1 % of pixels saturated (lower shutter or gain)")
-                             .arg(pct));
+        status_->setText(
+            tr("Over-exposed: %1 % of pixels saturated (lower shutter or gain)").arg(pct));
         status_->setStyleSheet("color: #ff4040; font-weight: bold;");
     } else {
         status_->setText(tr("Saturated pixels: %1 %").arg(pct));
@@ -55,7 +55,9 @@ void HistogramPanel::setHistogram(const QImage& histogram, double saturatedFract
     }
 }
 
-bool HistogramPanel::warningShown() const { return !status_->styleSheet().isEmpty(); }
+bool HistogramPanel::warningShown() const {
+    return !status_->styleSheet().isEmpty();
+}
 
 LogPanel::LogPanel(QWidget* parent) : QPlainTextEdit(parent), queue_(std::make_shared<Queue>()) {
     setReadOnly(true);
@@ -74,7 +76,9 @@ LogPanel::LogPanel(QWidget* parent) : QPlainTextEdit(parent), queue_(std::make_s
     timer_.start(100);
 }
 
-LogPanel::~LogPanel() { Logger::instance().removeSink(sinkId_); }
+LogPanel::~LogPanel() {
+    Logger::instance().removeSink(sinkId_);
+}
 
 void LogPanel::flush() {
     std::deque<std::string> lines;

@@ -2,15 +2,14 @@
 // histogram with its over-exposure warning, and the log, which is a sink of sl::Logger.
 #pragma once
 
-#include <deque>
-#include <memory>
-#include <mutex>
-
 #include <QImage>
 #include <QLabel>
 #include <QPlainTextEdit>
 #include <QTimer>
 #include <QWidget>
+#include <deque>
+#include <memory>
+#include <mutex>
 
 #include "core/util/log.h"
 
@@ -19,29 +18,29 @@ namespace sl::app {
 // Shows one image scaled to the widget with its aspect ratio kept.
 class ImagePanel : public QWidget {
     Q_OBJECT
-public:
+  public:
     explicit ImagePanel(const QString& placeholder, QWidget* parent = nullptr);
     void setImage(const QImage& image);
     const QImage& image() const { return image_; }
     QSize sizeHint() const override { return {320, 240}; }
 
-protected:
+  protected:
     void paintEvent(QPaintEvent*) override;
 
-private:
+  private:
     QImage image_;
     QString placeholder_;
 };
 
 class HistogramPanel : public QWidget {
     Q_OBJECT
-public:
+  public:
     explicit HistogramPanel(QWidget* parent = nullptr);
     // `saturatedFraction`: share of pixels at >= 250 (the warning shows above 0.5 %).
     void setHistogram(const QImage& histogram, double saturatedFraction);
     bool warningShown() const;
 
-private:
+  private:
     ImagePanel* image_;
     QLabel* status_;
 };
@@ -51,13 +50,13 @@ private:
 // so logging never blocks a worker on the GUI.
 class LogPanel : public QPlainTextEdit {
     Q_OBJECT
-public:
+  public:
     explicit LogPanel(QWidget* parent = nullptr);
     ~LogPanel() override;
     // Appends what is waiting now (also done by the timer).
     void flush();
 
-private:
+  private:
     struct Queue {
         std::mutex mutex;
         std::deque<std::string> lines;

@@ -3,11 +3,10 @@
 // mutable buffer with another thread.
 #pragma once
 
-#include <memory>
-#include <vector>
-
 #include <QImage>
 #include <QMetaType>
+#include <memory>
+#include <vector>
 
 #include "core/codec/codec.h"
 #include "core/triangulation/triangulator.h"
@@ -50,8 +49,8 @@ struct CloudPayload {
 
 // Images for the panels, made on the worker threads (QImage is safe off the GUI thread).
 struct ScanPreview {
-    QImage frames;     // thumbnails of the sequence in a grid
-    QImage histogram;  // 256-bin histogram, saturated bins red
+    QImage frames;                 // thumbnails of the sequence in a grid
+    QImage histogram;              // 256-bin histogram, saturated bins red
     double saturatedFraction = 0;  // pixels at >= 250
     long sequence = 0;
 };

@@ -1,13 +1,12 @@
 #include "app/pipeline.h"
 
-#include <filesystem>
-
 #include <sys/syscall.h>
 #include <unistd.h>
 
 #include <QDateTime>
 #include <QDir>
 #include <QFileInfo>
+#include <filesystem>
 
 #include "app/scan_worker.h"
 #include "app/stage_workers.h"
@@ -52,7 +51,9 @@ Pipeline::Pipeline(QObject* parent)
     registerTypes();
 }
 
-Pipeline::~Pipeline() { stop(); }
+Pipeline::~Pipeline() {
+    stop();
+}
 
 int Pipeline::runningThreads() const {
     int n = 0;
@@ -72,16 +73,19 @@ std::vector<long> Pipeline::workerThreadIds() const {
 }
 
 void Pipeline::watch(QThread* thread) {
-    connect(thread, &QThread::started, this,
-            [this] {
-                const long tid = static_cast<long>(::syscall(SYS_gettid));
-                std::lock_guard<std::mutex> lock(latestMutex_);
-                threadIds_.push_back(tid);
-            },
-            Qt::DirectConnection);
+    connect(
+        thread, &QThread::started, this,
+        [this] {
+            const long tid = static_cast<long>(::syscall(SYS_gettid));
+            std::lock_guard<std::mutex> lock(latestMutex_);
+            threadIds_.push_back(tid);
+        },
+        Qt::DirectConnection);
 }
 
-CalibrationData Pipeline::calibration() const { return calibration_; }
+CalibrationData Pipeline::calibration() const {
+    return calibration_;
+}
 
 void Pipeline::setDisplayLimit(int maxPoints) {
     displayLimit_.store(maxPoints);
@@ -90,17 +94,18 @@ void Pipeline::setDisplayLimit(int maxPoints) {
 
 void Pipeline::postCloud(CloudPtr c) {
     if (cloudBox_.put(std::move(c)))
-        QMetaObject::invokeMethod(this, [this] { emit cloudReady(); }, Qt::QueuedConnection);
+        QMetaObject::invokeMethod(
+            this, [this] { emit cloudReady(); }, Qt::QueuedConnection);
 }
 
-bool Pipeline::setUp(const AppSettings& settings, const QString& calibrationPath,
-                     QString* error) {
+bool Pipeline::setUp(const AppSettings& settings, const QString& calibrationPath, QString* error) {
     const std::string calPath = calibrationPath.isEmpty() ? settings.effectiveCalibrationPath()
                                                           : calibrationPath.toStdString();
     try {
         if (calPath.empty())
-            throw CalibrationError("no calibration: load one (Calibration > Load) or install "
-                                   "the default virtual rig");
+            throw CalibrationError(
+                "no calibration: load one (Calibration > Load) or install "
+                "the default virtual rig");
         calibration_ = CalibrationData::load(calPath);
         decoder_ = new DecoderWorker(settings.codec, settings.direction, calibration_);
     } catch (const std::exception& e) {
@@ -113,9 +118,9 @@ bool Pipeline::setUp(const AppSettings& settings, const QString& calibrationPath
     triangulator_ = new TriangulatorWorker(cache_, calibrationKey(calPath), calibration_);
     triangulator_->setDisplayLimit(displayLimit_.load());
     if (settings.writeClouds) {
-        const QString dir = QDir(settings.outputFolder)
-                                .filePath("clouds_" + QDateTime::currentDateTime().toString(
-                                                          "yyyyMMdd_HHmmss"));
+        const QString dir =
+            QDir(settings.outputFolder)
+                .filePath("clouds_" + QDateTime::currentDateTime().toString("yyyyMMdd_HHmmss"));
         triangulator_->setCloudFolder(dir.toStdString());
     }
 
@@ -130,19 +135,21 @@ bool Pipeline::setUp(const AppSettings& settings, const QString& calibrationPath
     // post() are queued to the receiving thread).
     connect(decoder_, &DecoderWorker::decoded, triangulator_, &TriangulatorWorker::post,
             Qt::DirectConnection);
-    connect(triangulator_, &TriangulatorWorker::cloudReady, this,
-            [this](CloudPtr c) { postCloud(std::move(c)); }, Qt::DirectConnection);
+    connect(
+        triangulator_, &TriangulatorWorker::cloudReady, this,
+        [this](CloudPtr c) { postCloud(std::move(c)); }, Qt::DirectConnection);
     decoder_->onPreview = [this](DecodedPreviewPtr p) {
         if (decodedBox_.put(std::move(p)))
-            QMetaObject::invokeMethod(this, [this] { emit decodedPreviewReady(); },
-                                      Qt::QueuedConnection);
+            QMetaObject::invokeMethod(
+                this, [this] { emit decodedPreviewReady(); }, Qt::QueuedConnection);
     };
     // The end-of-input chain for single shots and reconstruction.
     connect(decoder_, &DecoderWorker::inputFinished, triangulator_,
             &TriangulatorWorker::finishInput, Qt::QueuedConnection);
     const unsigned gen = ++generation_;
-    connect(triangulator_, &TriangulatorWorker::inputFinished, this,
-            [this, gen] { onDrained(gen); }, Qt::QueuedConnection);
+    connect(
+        triangulator_, &TriangulatorWorker::inputFinished, this, [this, gen] { onDrained(gen); },
+        Qt::QueuedConnection);
 
     {
         std::lock_guard<std::mutex> lock(latestMutex_);
@@ -169,23 +176,25 @@ bool Pipeline::start(const AppSettings& settings, QString* error) {
     scan_->moveToThread(scanThread_);
     connect(scan_, &ScanWorker::sequenceCaptured, decoder_, &DecoderWorker::post,
             Qt::DirectConnection);
-    connect(scan_, &ScanWorker::sequenceCaptured, this,
-            [this](FramePtr f) {
-                std::lock_guard<std::mutex> lock(latestMutex_);
-                latestSequence_ = std::move(f);
-            },
-            Qt::DirectConnection);
+    connect(
+        scan_, &ScanWorker::sequenceCaptured, this,
+        [this](FramePtr f) {
+            std::lock_guard<std::mutex> lock(latestMutex_);
+            latestSequence_ = std::move(f);
+        },
+        Qt::DirectConnection);
     scan_->onPreview = [this](ScanPreviewPtr p) {
         if (scanBox_.put(std::move(p)))
-            QMetaObject::invokeMethod(this, [this] { emit scanPreviewReady(); },
-                                      Qt::QueuedConnection);
+            QMetaObject::invokeMethod(
+                this, [this] { emit scanPreviewReady(); }, Qt::QueuedConnection);
     };
     connect(scan_, &ScanWorker::failed, this, &Pipeline::failed, Qt::QueuedConnection);
     connect(scan_, &ScanWorker::projectorOpened, this, &Pipeline::projectorOpened,
             Qt::QueuedConnection);
     const unsigned gen = generation_;
-    connect(scan_, &ScanWorker::finished, this, [this, gen] { onScanFinished(gen); },
-            Qt::QueuedConnection);
+    connect(
+        scan_, &ScanWorker::finished, this, [this, gen] { onScanFinished(gen); },
+        Qt::QueuedConnection);
 
     watch(scanThread_);
     scanThread_->start(QThread::HighPriority);

@@ -9,14 +9,13 @@
 // triangulator the threads are joined and stopped() is emitted.
 #pragma once
 
+#include <QObject>
+#include <QPointer>
+#include <QThread>
 #include <atomic>
 #include <memory>
 #include <mutex>
 #include <vector>
-
-#include <QObject>
-#include <QPointer>
-#include <QThread>
 
 #include "app/app_settings.h"
 #include "app/mailbox.h"
@@ -32,7 +31,7 @@ class TriangulatorCache;
 
 class Pipeline : public QObject {
     Q_OBJECT
-public:
+  public:
     enum class State { Idle, Scanning, Draining };
 
     explicit Pipeline(QObject* parent = nullptr);
@@ -73,7 +72,7 @@ public:
     // Items replaced in a mailbox before they were processed, since construction.
     long droppedSequences() const { return droppedSequences_; }
 
-signals:
+  signals:
     void started();
     void stopped();
     void cloudReady();
@@ -82,12 +81,12 @@ signals:
     void failed(QString message);
     void projectorOpened(bool requiresPatternUpload);
 
-private:
+  private:
     // `generation` identifies the run a late queued notification belongs to.
     void onScanFinished(unsigned generation);
     void onDrained(unsigned generation);
 
-private:
+  private:
     bool setUp(const AppSettings& settings, const QString& calibrationPath, QString* error);
     void joinAll();
     void postCloud(CloudPtr c);

@@ -10,7 +10,9 @@
 namespace sl::app {
 
 namespace {
-QString qs(const std::string& s) { return QString::fromStdString(s); }
+QString qs(const std::string& s) {
+    return QString::fromStdString(s);
+}
 
 void selectData(QComboBox* combo, const QString& value) {
     const int i = combo->findData(value);
@@ -25,8 +27,9 @@ PreferencesDialog::PreferencesDialog(const AppSettings& current, QWidget* parent
     for (const std::string& name : CodecRegistry::instance().names(false)) {
         const CodecInfo* info = CodecRegistry::instance().find(name);
         ui_->codecCombo->addItem(qs(name), qs(name));
-        if (info) ui_->codecCombo->setItemData(ui_->codecCombo->count() - 1,
-                                               qs(info->description), Qt::ToolTipRole);
+        if (info)
+            ui_->codecCombo->setItemData(ui_->codecCombo->count() - 1, qs(info->description),
+                                         Qt::ToolTipRole);
     }
     for (const std::string& name : CameraRegistry::instance().names()) {
         const CameraBackend* b = CameraRegistry::instance().find(name);
@@ -57,14 +60,14 @@ PreferencesDialog::PreferencesDialog(const AppSettings& current, QWidget* parent
     connect(ui_->softwareTriggerRadio, &QRadioButton::toggled, this,
             [this](bool) { updateTriggerFields(); });
     connect(ui_->folderButton, &QToolButton::clicked, this, [this] {
-        const QString dir = QFileDialog::getExistingDirectory(this, tr("Output folder"),
-                                                              ui_->folderEdit->text());
+        const QString dir =
+            QFileDialog::getExistingDirectory(this, tr("Output folder"), ui_->folderEdit->text());
         if (!dir.isEmpty()) ui_->folderEdit->setText(dir);
     });
     connect(ui_->buttonBox, &QDialogButtonBox::accepted, this, &QDialog::accept);
     connect(ui_->buttonBox, &QDialogButtonBox::rejected, this, &QDialog::reject);
-    connect(ui_->buttonBox->button(QDialogButtonBox::RestoreDefaults), &QPushButton::clicked,
-            this, [this] {
+    connect(ui_->buttonBox->button(QDialogButtonBox::RestoreDefaults), &QPushButton::clicked, this,
+            [this] {
                 AppSettings d;
                 d.outputFolder = defaultOutputFolder();
                 setValues(d);
@@ -103,8 +106,8 @@ AppSettings PreferencesDialog::result() const {
     AppSettings s = base_;
     if (ui_->codecCombo->currentIndex() >= 0)
         s.codec = ui_->codecCombo->currentData().toString().toStdString();
-    const int bits = (ui_->horizontalCheck->isChecked() ? 1 : 0) |
-                     (ui_->verticalCheck->isChecked() ? 2 : 0);
+    const int bits =
+        (ui_->horizontalCheck->isChecked() ? 1 : 0) | (ui_->verticalCheck->isChecked() ? 2 : 0);
     s.direction = static_cast<CodecDir>(bits == 0 ? 1 : bits);
     if (ui_->cameraBackendCombo->currentIndex() >= 0)
         s.cameraBackend = ui_->cameraBackendCombo->currentData().toString().toStdString();
@@ -123,8 +126,9 @@ AppSettings PreferencesDialog::result() const {
     s.continuous = !ui_->singleRadio->isChecked();
     s.writeFrames = ui_->writeFramesCheck->isChecked();
     s.writeClouds = ui_->writeCloudsCheck->isChecked();
-    s.outputFolder = ui_->folderEdit->text().trimmed().isEmpty() ? defaultOutputFolder()
-                                                                 : ui_->folderEdit->text().trimmed();
+    s.outputFolder = ui_->folderEdit->text().trimmed().isEmpty()
+                         ? defaultOutputFolder()
+                         : ui_->folderEdit->text().trimmed();
     return s;
 }
 
@@ -149,14 +153,12 @@ void PreferencesDialog::fillCameraDevices(const std::string& selectId) {
 void PreferencesDialog::fillProjectorScreens(const std::string& selectId) {
     QComboBox* combo = ui_->projectorScreenCombo;
     combo->clear();
-    const std::string backend =
-        ui_->projectorBackendCombo->currentData().toString().toStdString();
+    const std::string backend = ui_->projectorBackendCombo->currentData().toString().toStdString();
     const ProjectorBackend* b = ProjectorRegistry::instance().find(backend);
     if (b && b->enumerate) {
         try {
             for (const ProjectorInfo& p : b->enumerate())
-                combo->addItem(qs(p.label.empty() ? p.id : p.label + " [" + p.id + "]"),
-                               qs(p.id));
+                combo->addItem(qs(p.label.empty() ? p.id : p.label + " [" + p.id + "]"), qs(p.id));
         } catch (const std::exception& e) {
             combo->setToolTip(tr("Enumeration failed: %1").arg(e.what()));
         }

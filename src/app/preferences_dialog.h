@@ -4,9 +4,8 @@
 // the main window stores the result in the one settings store.
 #pragma once
 
-#include <memory>
-
 #include <QDialog>
+#include <memory>
 
 #include "app/app_settings.h"
 
@@ -18,7 +17,7 @@ namespace sl::app {
 
 class PreferencesDialog : public QDialog {
     Q_OBJECT
-public:
+  public:
     explicit PreferencesDialog(const AppSettings& current, QWidget* parent = nullptr);
     ~PreferencesDialog() override;
 
@@ -26,7 +25,7 @@ public:
     AppSettings result() const;
     void setValues(const AppSettings& s);
 
-private:
+  private:
     void fillCameraDevices(const std::string& selectId);
     void fillProjectorScreens(const std::string& selectId);
     void updateDirections();

@@ -3,7 +3,6 @@
 #pragma once
 
 #include <QImage>
-
 #include <opencv2/core.hpp>
 
 #include "core/codec/codec.h"

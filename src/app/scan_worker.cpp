@@ -1,10 +1,9 @@
 #include "app/scan_worker.h"
 
+#include <QDateTime>
 #include <chrono>
 #include <filesystem>
 #include <thread>
-
-#include <QDateTime>
 
 #include "app/preview_images.h"
 #include "core/error.h"
@@ -20,7 +19,9 @@ using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
-std::string sizeText(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+std::string sizeText(cv::Size s) {
+    return std::to_string(s.width) + "x" + std::to_string(s.height);
+}
 }  // namespace
 
 ScanWorker::ScanWorker(const AppSettings& settings, const CalibrationData& calibration)
@@ -32,8 +33,8 @@ bool ScanWorker::sleepUnlessStopped(int ms) {
     const auto end = Clock::now() + std::chrono::milliseconds(ms);
     while (Clock::now() < end) {
         if (stop_.load()) return false;
-        std::this_thread::sleep_for(std::min<Clock::duration>(std::chrono::milliseconds(5),
-                                                              end - Clock::now()));
+        std::this_thread::sleep_for(
+            std::min<Clock::duration>(std::chrono::milliseconds(5), end - Clock::now()));
     }
     return !stop_.load();
 }
@@ -61,15 +62,13 @@ void ScanWorker::acquire() {
     // The decoder and the triangulator work in the calibration's pattern space and frame
     // size; devices that disagree would give silently wrong clouds.
     if (projector->screenSize() != calibration_.screenSize())
-        throw DeviceError("projector " + projector->info().label + " has a " +
-                          sizeText(projector->screenSize()) +
-                          " screen but the calibration was made for " +
-                          sizeText(calibration_.screenSize()));
+        throw DeviceError(
+            "projector " + projector->info().label + " has a " + sizeText(projector->screenSize()) +
+            " screen but the calibration was made for " + sizeText(calibration_.screenSize()));
     if (camera->frameSize() != calibration_.frameSize())
-        throw DeviceError("camera " + camera->info().label() + " delivers " +
-                          sizeText(camera->frameSize()) +
-                          " frames but the calibration was made for " +
-                          sizeText(calibration_.frameSize()));
+        throw DeviceError(
+            "camera " + camera->info().label() + " delivers " + sizeText(camera->frameSize()) +
+            " frames but the calibration was made for " + sizeText(calibration_.frameSize()));
 
     const CodecParams params{calibration_.screenResX, calibration_.screenResY, s.direction};
     std::unique_ptr<Encoder> encoder = CodecRegistry::instance().createEncoder(s.codec, params);
@@ -146,8 +145,7 @@ void ScanWorker::acquire() {
         payload->times.captureMs = msSince(t0);
 
         if (s.writeFrames) {
-            const std::string dir = (std::filesystem::path(seqFolder) /
-                                     ("frames_" + runStamp) /
+            const std::string dir = (std::filesystem::path(seqFolder) / ("frames_" + runStamp) /
                                      ("seq_" + std::to_string(sequence)))
                                         .string();
             try {

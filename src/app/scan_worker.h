@@ -4,11 +4,10 @@
 // sequence and a partial sequence is never passed on.
 #pragma once
 
+#include <QObject>
 #include <atomic>
 #include <functional>
 #include <memory>
-
-#include <QObject>
 
 #include "app/app_settings.h"
 #include "app/payloads.h"
@@ -18,7 +17,7 @@ namespace sl::app {
 
 class ScanWorker : public QObject {
     Q_OBJECT
-public:
+  public:
     ScanWorker(const AppSettings& settings, const CalibrationData& calibration);
     ~ScanWorker() override;
 
@@ -29,18 +28,18 @@ public:
     // Called on the scan thread for every sequence (thread-safe receivers only).
     std::function<void(ScanPreviewPtr)> onPreview;
 
-public slots:
+  public slots:
     // The acquisition loop; returns when stopped, after one sequence in single mode, or on a
     // device error. Emits finished() last in every case.
     void run();
 
-signals:
+  signals:
     void sequenceCaptured(sl::app::FramePtr frames);
     void projectorOpened(bool requiresPatternUpload);
     void failed(QString message);
     void finished();
 
-private:
+  private:
     void acquire();
     bool sleepUnlessStopped(int ms);
 

@@ -46,7 +46,9 @@ DecoderWorker::DecoderWorker(const std::string& codec, CodecDir dir,
 
 DecoderWorker::~DecoderWorker() = default;
 
-int DecoderWorker::numPatterns() const { return decoder_->numPatterns(); }
+int DecoderWorker::numPatterns() const {
+    return decoder_->numPatterns();
+}
 
 void DecoderWorker::post(FramePtr frames) {
     if (inbox_.put(std::move(frames)))
@@ -148,8 +150,7 @@ void TriangulatorWorker::drain() {
             std::snprintf(name, sizeof name, "cloud_%06ld.ply", out->sequence);
             try {
                 std::filesystem::create_directories(cloudFolder_);
-                writePointCloud((std::filesystem::path(cloudFolder_) / name).string(),
-                                out->cloud);
+                writePointCloud((std::filesystem::path(cloudFolder_) / name).string(), out->cloud);
             } catch (const std::exception& e) {
                 logStageError(errors_, "Triangulator: writing cloud", e.what());
             }

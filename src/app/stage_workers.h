@@ -4,13 +4,12 @@
 // slot was empty, so a slow stage always processes the newest item and never builds a queue.
 #pragma once
 
+#include <QObject>
 #include <atomic>
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
-
-#include <QObject>
 
 #include "app/mailbox.h"
 #include "app/payloads.h"
@@ -21,7 +20,7 @@ namespace sl::app {
 
 class DecoderWorker : public QObject {
     Q_OBJECT
-public:
+  public:
     // Throws CodecError for an unknown codec or unsupported direction.
     DecoderWorker(const std::string& codec, CodecDir dir, const CalibrationData& calibration);
     ~DecoderWorker() override;
@@ -30,19 +29,19 @@ public:
     long dropped() const { return inbox_.dropped(); }
     int numPatterns() const;
 
-public slots:
+  public slots:
     void post(sl::app::FramePtr frames);
     // Processes what is still waiting, then passes the end of input downstream.
     void finishInput();
 
-signals:
+  signals:
     void decoded(sl::app::DecodedPtr maps);
     void inputFinished();
 
-private slots:
+  private slots:
     void drain();
 
-private:
+  private:
     LatestMailbox<FramePtr> inbox_;
     std::unique_ptr<Decoder> decoder_;
     std::string codec_;
@@ -53,10 +52,10 @@ private:
 // Shares one Triangulator between runs with the same calibration: building the per-pixel
 // rays takes a while and Start/Stop should not pay for it every time.
 class TriangulatorCache {
-public:
+  public:
     std::shared_ptr<const Triangulator> get(const std::string& key, const CalibrationData& c);
 
-private:
+  private:
     std::mutex mutex_;
     std::string key_;
     std::shared_ptr<const Triangulator> triangulator_;
@@ -64,7 +63,7 @@ private:
 
 class TriangulatorWorker : public QObject {
     Q_OBJECT
-public:
+  public:
     TriangulatorWorker(std::shared_ptr<TriangulatorCache> cache, std::string calibrationKey,
                        const CalibrationData& calibration);
     ~TriangulatorWorker() override;
@@ -75,21 +74,21 @@ public:
     void setCloudFolder(const std::string& folder) { cloudFolder_ = folder; }
     long dropped() const { return inbox_.dropped(); }
 
-public slots:
+  public slots:
     void post(sl::app::DecodedPtr maps);
     void finishInput();
     // Builds (or fetches from the cache) the triangulator, so the first sequence need not
     // wait for it.
     void prepare();
 
-signals:
+  signals:
     void cloudReady(sl::app::CloudPtr cloud);
     void inputFinished();
 
-private slots:
+  private slots:
     void drain();
 
-private:
+  private:
     LatestMailbox<DecodedPtr> inbox_;
     std::shared_ptr<TriangulatorCache> cache_;
     std::string key_;

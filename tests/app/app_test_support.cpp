@@ -1,9 +1,5 @@
 #include "app_test_support.h"
 
-#include <cstdlib>
-#include <fstream>
-#include <string>
-
 #include <QCoreApplication>
 #include <QDir>
 #include <QElapsedTimer>
@@ -11,6 +7,9 @@
 #include <QSettings>
 #include <QTemporaryDir>
 #include <QThread>
+#include <cstdlib>
+#include <fstream>
+#include <string>
 
 #include "app/cloud_view.h"
 #include "app/main_window.h"
@@ -37,7 +36,9 @@ void prepareEnvironment(const char* suiteName) {
     sl::app::configureSurfaceFormat();
 }
 
-QString scratchDir() { return scratch(); }
+QString scratchDir() {
+    return scratch();
+}
 
 int processThreads() {
     std::ifstream status("/proc/self/status");

@@ -3,10 +3,9 @@
 // surface format, and helpers to wait for clouds and count the process's threads.
 #pragma once
 
+#include <QString>
 #include <functional>
 #include <vector>
-
-#include <QString>
 
 namespace sl::app {
 class MainWindow;
@@ -32,13 +31,13 @@ void clearSettings();
 }  // namespace sl::apptest
 
 // Like QTEST_MAIN, with the environment prepared before the QApplication exists.
-#define SLAPP_TEST_MAIN(TestClass, suite)                                                   \
-    int main(int argc, char** argv) {                                                       \
-        ::sl::apptest::prepareEnvironment(suite);                                           \
-        QApplication app(argc, argv);                                                       \
-        QApplication::setOrganizationName("SLStudioTest");                                  \
-        QApplication::setApplicationName(suite);                                            \
-        TestClass tc;                                                                       \
-        QTEST_SET_MAIN_SOURCE_PATH                                                          \
-        return QTest::qExec(&tc, argc, argv);                                               \
+#define SLAPP_TEST_MAIN(TestClass, suite)                  \
+    int main(int argc, char** argv) {                      \
+        ::sl::apptest::prepareEnvironment(suite);          \
+        QApplication app(argc, argv);                      \
+        QApplication::setOrganizationName("SLStudioTest"); \
+        QApplication::setApplicationName(suite);           \
+        TestClass tc;                                      \
+        QTEST_SET_MAIN_SOURCE_PATH                         \
+        return QTest::qExec(&tc, argc, argv);              \
     }

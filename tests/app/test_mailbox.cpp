@@ -3,7 +3,6 @@
 // and every item is either taken or counted as dropped.
 #include <QApplication>
 #include <QtTest>
-
 #include <atomic>
 #include <thread>
 
@@ -15,7 +14,7 @@ using sl::app::LatestMailbox;
 class MailboxTest : public QObject {
     Q_OBJECT
 
-private slots:
+  private slots:
     void putReportsWhetherAWakeIsNeeded() {
         LatestMailbox<int> box;
         QVERIFY(box.empty());

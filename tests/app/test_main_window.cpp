@@ -2,21 +2,19 @@
 // would: Start shows live clouds of the virtual scene, Stop joins every worker thread,
 // Save point cloud writes PLY and PCD that PCL reads back identical to the last cloud,
 // hammering Start/Stop neither crashes nor leaks threads, and the view is not blank.
-#include <QApplication>
-#include <QtTest>
-
-#include <QAction>
-#include <QDialog>
-#include <QDir>
-#include <QLabel>
-
-#include <algorithm>
-#include <cmath>
-#include <random>
-
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/point_types.h>
+
+#include <QAction>
+#include <QApplication>
+#include <QDialog>
+#include <QDir>
+#include <QLabel>
+#include <QtTest>
+#include <algorithm>
+#include <cmath>
+#include <random>
 
 #include "app/calibration_dialog.h"
 #include "app/cloud_view.h"
@@ -60,7 +58,8 @@ const SceneTruth& sceneTruth() {
 int finitePoints(const PointCloud& c) {
     int n = 0;
     for (int y = 0; y < c.xyz.rows; ++y)
-        for (int x = 0; x < c.xyz.cols; ++x) n += std::isfinite(c.xyz.at<cv::Vec3f>(y, x)[2]) ? 1 : 0;
+        for (int x = 0; x < c.xyz.cols; ++x)
+            n += std::isfinite(c.xyz.at<cv::Vec3f>(y, x)[2]) ? 1 : 0;
     return n;
 }
 
@@ -78,7 +77,7 @@ class MainWindowTest : public QObject {
         a->trigger();
     }
 
-private slots:
+  private slots:
     void initTestCase() {
         apptest::clearSettings();  // a fresh install: every default
         window_ = std::make_unique<MainWindow>();
@@ -97,7 +96,8 @@ private slots:
         trigger("actionStart");
         QVERIFY(window_->pipeline()->isActive());
         QCOMPARE(window_->pipeline()->runningThreads(), 3);
-        QVERIFY(apptest::waitFor([&] { return window_->pipeline()->workerThreadIds().size() == 3; }, 2000));
+        QVERIFY(apptest::waitFor([&] { return window_->pipeline()->workerThreadIds().size() == 3; },
+                                 2000));
         const std::vector<long> workers = window_->pipeline()->workerThreadIds();
         QCOMPARE(apptest::aliveThreads(workers), 3);
         QVERIFY(!window_->action("actionStart")->isEnabled());
@@ -125,9 +125,11 @@ private slots:
                     const float z = c->cloud.xyz.at<cv::Vec3f>(y, x)[2];
                     if (std::isfinite(z) && z >= truth.zMin - 5 && z <= truth.zMax + 5) ++inside;
                 }
-            QVERIFY2(inside >= 0.99 * valid,
-                     qPrintable(QString("%1 of %2 points in %3..%4 mm").arg(inside).arg(valid)
-                                    .arg(truth.zMin).arg(truth.zMax)));
+            QVERIFY2(inside >= 0.99 * valid, qPrintable(QString("%1 of %2 points in %3..%4 mm")
+                                                            .arg(inside)
+                                                            .arg(valid)
+                                                            .arg(truth.zMin)
+                                                            .arg(truth.zMax)));
             QVERIFY(c->times.captureMs > 0 && c->times.decodeMs > 0 && c->times.triangulateMs > 0);
         }
         QVERIFY(window_->cloudRate() > 0);
@@ -199,9 +201,8 @@ private slots:
         FramePtr frames = window_->pipeline()->latestSequence();
         QVERIFY(frames);
         const QString dir = apptest::scratchDir() + "/sequence";
-        window_->setPathHook([&](const QString&, const QString&, bool folder) {
-            return folder ? dir : QString();
-        });
+        window_->setPathHook(
+            [&](const QString&, const QString&, bool folder) { return folder ? dir : QString(); });
         trigger("actionSaveFrameSequence");
         QCOMPARE(QDir(dir).entryList({"frameSeq_*.bmp"}, QDir::Files).size(),
                  int(frames->frames.size()));
@@ -234,9 +235,11 @@ private slots:
             const std::vector<long> tids = window_->pipeline()->workerThreadIds();
             QVERIFY(apptest::waitFor([&] { return apptest::aliveThreads(tids) == 0; }, 1000));
         }
-        QVERIFY2(apptest::waitFor([&] { return apptest::processThreads() <= baselineThreads_; }, 3000),
-                 qPrintable(QString("threads %1, baseline %2")
-                                .arg(apptest::processThreads()).arg(baselineThreads_)));
+        QVERIFY2(
+            apptest::waitFor([&] { return apptest::processThreads() <= baselineThreads_; }, 3000),
+            qPrintable(QString("threads %1, baseline %2")
+                           .arg(apptest::processThreads())
+                           .arg(baselineThreads_)));
         // Still working afterwards.
         const long before = window_->cloudsReceived();
         window_->startScan();
@@ -316,11 +319,13 @@ private slots:
     void performCalibrationOpensTheDialog() {
         trigger("actionPerformCalibration");
         QDialog* dialog = nullptr;
-        QVERIFY(apptest::waitFor([&] {
-            for (QDialog* d : window_->findChildren<QDialog*>())
-                if (qobject_cast<CalibrationDialog*>(d) && d->isVisible()) dialog = d;
-            return dialog != nullptr;
-        }, 5000));
+        QVERIFY(apptest::waitFor(
+            [&] {
+                for (QDialog* d : window_->findChildren<QDialog*>())
+                    if (qobject_cast<CalibrationDialog*>(d) && d->isVisible()) dialog = d;
+                return dialog != nullptr;
+            },
+            5000));
         dialog->close();
     }
 

@@ -2,16 +2,13 @@
 // minimal analytic rig registered by this test: a camera that sees whatever the projector
 // shows on a fronto-parallel plane at a known depth. The clouds must lie on that plane;
 // single-shot mode must drain itself; reconstruct() must give the same plane.
+#include <QAction>
 #include <QApplication>
 #include <QtTest>
-
-#include <QAction>
-
 #include <cmath>
 #include <mutex>
-#include <thread>
-
 #include <opencv2/imgproc.hpp>
+#include <thread>
 
 #include "app/app_settings.h"
 #include "app/main_window.h"
@@ -55,7 +52,7 @@ Screen& screen() {
 }
 
 class PlaneProjector : public Projector {
-public:
+  public:
     explicit PlaneProjector(bool needsUpload = false) : needsUpload_(needsUpload) {}
     bool requiresPatternUpload() const override { return needsUpload_; }
     ProjectorInfo info() const override { return {"testplane", "0", "Test plane projector"}; }
@@ -67,7 +64,8 @@ public:
     void displayPattern(int i) override {
         std::lock_guard<std::mutex> lock(screen().mutex);
         if (i < 0 || i >= int(screen().patterns.size()))
-            throw DeviceError("test projector: pattern " + std::to_string(i) + " was never uploaded");
+            throw DeviceError("test projector: pattern " + std::to_string(i) +
+                              " was never uploaded");
         screen().shown = screen().patterns[i];
     }
     void displayBlack() override { displayImage(cv::Mat(kScreen, CV_8UC1, cv::Scalar(0))); }
@@ -77,12 +75,12 @@ public:
         screen().shown = image;
     }
 
-private:
+  private:
     bool needsUpload_;
 };
 
 class PlaneCamera : public Camera {
-public:
+  public:
     PlaneCamera() {
         // Where each camera pixel's ray meets the plane, in projector pattern pixels.
         const CalibrationData c = planeRig();
@@ -120,33 +118,41 @@ public:
         return CameraFrame{lit, 0.0, 0};
     }
 
-private:
+  private:
     cv::Mat1f mapX_, mapY_;
     bool capturing_ = false;
     TriggerMode mode_ = TriggerMode::Software;
     CameraSettings settings_;
 };
 
-SL_REGISTER_CAMERA_BACKEND("testplane", "analytic plane (tests)",
-                           [] { return std::vector<CameraInfo>{{"testplane", "0", "Test", "plane camera"}}; },
-                           [](const std::string&, TriggerMode) -> std::unique_ptr<Camera> {
-                               return std::make_unique<PlaneCamera>();
-                           });
-SL_REGISTER_PROJECTOR_BACKEND("testplane", "analytic plane (tests)",
-                              [] { return std::vector<ProjectorInfo>{{"testplane", "0", "Test plane projector"}}; },
-                              [](const std::string&) -> std::unique_ptr<Projector> {
-                                  return std::make_unique<PlaneProjector>();
-                              });
+SL_REGISTER_CAMERA_BACKEND(
+    "testplane", "analytic plane (tests)",
+    [] {
+        return std::vector<CameraInfo>{{"testplane", "0", "Test", "plane camera"}};
+    },
+    [](const std::string&, TriggerMode) -> std::unique_ptr<Camera> {
+        return std::make_unique<PlaneCamera>();
+    });
+SL_REGISTER_PROJECTOR_BACKEND(
+    "testplane", "analytic plane (tests)",
+    [] {
+        return std::vector<ProjectorInfo>{{"testplane", "0", "Test plane projector"}};
+    },
+    [](const std::string&) -> std::unique_ptr<Projector> {
+        return std::make_unique<PlaneProjector>();
+    });
 // The same projector, but its patterns must be uploaded beforehand (like a flashed DLP).
-SL_REGISTER_PROJECTOR_BACKEND("testflash", "analytic plane, patterns flashed (tests)",
-                              [] { return std::vector<ProjectorInfo>{{"testflash", "0", "Test flashed projector"}}; },
-                              [](const std::string&) -> std::unique_ptr<Projector> {
-                                  return std::make_unique<PlaneProjector>(true);
-                              });
+SL_REGISTER_PROJECTOR_BACKEND(
+    "testflash", "analytic plane, patterns flashed (tests)",
+    [] {
+        return std::vector<ProjectorInfo>{{"testflash", "0", "Test flashed projector"}};
+    },
+    [](const std::string&) -> std::unique_ptr<Projector> {
+        return std::make_unique<PlaneProjector>(true);
+    });
 
 // Median and share of finite points within `tol` mm of the plane.
-void planeStats(const PointCloud& cloud, double* median, double* within, int* valid,
-                double tol) {
+void planeStats(const PointCloud& cloud, double* median, double* within, int* valid, double tol) {
     std::vector<float> z;
     for (int y = 0; y < cloud.xyz.rows; ++y)
         for (int x = 0; x < cloud.xyz.cols; ++x) {
@@ -169,7 +175,7 @@ class PipelinePlaneTest : public QObject {
     AppSettings settings_;
     QString calibrationPath_;
 
-private slots:
+  private slots:
     void initTestCase() {
         calibrationPath_ = apptest::scratchDir() + "/plane_calibration.xml";
         planeRig().save(calibrationPath_.toStdString());
@@ -219,7 +225,8 @@ private slots:
         AppSettings s = settings_;
         s.continuous = false;
         int clouds = 0, stopped = 0;
-        connect(&pipeline, &Pipeline::cloudReady, this, [&] { clouds += pipeline.takeCloud() ? 1 : 0; });
+        connect(&pipeline, &Pipeline::cloudReady, this,
+                [&] { clouds += pipeline.takeCloud() ? 1 : 0; });
         connect(&pipeline, &Pipeline::stopped, this, [&] { ++stopped; });
         QVERIFY(pipeline.start(s));
         QVERIFY(apptest::waitFor([&] { return stopped == 1; }, 20000));
@@ -233,8 +240,9 @@ private slots:
         CloudPtr cloud;
         connect(&offline, &Pipeline::cloudReady, this, [&] { cloud = offline.takeCloud(); });
         QString error;
-        QVERIFY2(offline.reconstruct(pipeline.latestSequence()->frames, settings_, QString(), &error),
-                 qPrintable(error));
+        QVERIFY2(
+            offline.reconstruct(pipeline.latestSequence()->frames, settings_, QString(), &error),
+            qPrintable(error));
         QVERIFY(apptest::waitFor([&] { return cloud != nullptr && !offline.isActive(); }, 20000));
         double median = 0, within = 0;
         int valid = 0;

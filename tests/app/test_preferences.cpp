@@ -2,13 +2,12 @@
 // persist across a restart of the main window through the one settings store, and stored
 // values that are invalid falling back to the defaults with a log line.
 #include <QApplication>
-#include <QtTest>
-
 #include <QCheckBox>
 #include <QComboBox>
 #include <QMessageBox>
 #include <QSpinBox>
 #include <QTimer>
+#include <QtTest>
 
 #include "app/app_settings.h"
 #include "app/main_window.h"
@@ -24,7 +23,7 @@ using namespace sl::app;
 class PreferencesTest : public QObject {
     Q_OBJECT
 
-private slots:
+  private slots:
     void init() { apptest::clearSettings(); }
 
     void freshInstallUsesTheVirtualScanner() {
