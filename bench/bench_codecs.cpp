@@ -114,6 +114,24 @@ void run(benchmark::State& state, const std::string& codec, sl::CodecDir dir, bo
     cv::setNumThreads(-1);
 }
 
+// Triangulation alone (PhaseShift2x3 maps), without and with projector-distortion refinement.
+void triangulateOnly(benchmark::State& state, bool correct, int threads) {
+    cv::setNumThreads(threads);
+    Fixture& fx = fixture();
+    auto dec = sl::CodecRegistry::instance().createDecoder(
+        "PhaseShift2x3", {fx.cal.screenResX, fx.cal.screenResY, sl::CodecDir::Horizontal});
+    const sl::DecodedMaps maps = dec->decode(fx.frames("PhaseShift2x3", sl::CodecDir::Horizontal));
+    sl::TriangulatorOptions opt;
+    opt.correctProjectorDistortion = correct;
+    const sl::Triangulator tri(fx.cal, opt);
+    sl::PointCloud cloud;
+    for (auto _ : state) {
+        tri.triangulate(maps, cloud);
+        benchmark::DoNotOptimize(cloud.xyz.data);
+    }
+    cv::setNumThreads(-1);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -133,6 +151,15 @@ int main(int argc, char** argv) {
                 }
         }
     }
+    for (bool correct : {false, true})
+        for (int threads : {1, cores}) {
+            const std::string label = std::string("Triangulate/PhaseShift2x3/h/") +
+                                      (correct ? "projector-distortion" : "plain") +
+                                      "/threads:" + std::to_string(threads);
+            benchmark::RegisterBenchmark(label.c_str(), [=](benchmark::State& s) {
+                triangulateOnly(s, correct, threads);
+            })->Unit(benchmark::kMillisecond)->UseRealTime();
+        }
     benchmark::Initialize(&argc, argv);
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();

@@ -1,7 +1,9 @@
 #include "core/triangulation/triangulator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
@@ -111,6 +113,55 @@ cv::Point2d distortNormalised(cv::Point2d p, const cv::Vec<double, 5>& k) {
             p.y * radial + k[2] * (r2 + 2 * p.y * p.y) + 2 * k[3] * p.x * p.y};
 }
 
+// Projector-distortion refinement for up-only triangulation, over a compacted list of valid
+// pixels (SoA, branch-free, vectorisable). Each pass predicts the point's distorted projector
+// row from the current estimate, undistorts (up, predicted row) by fixed-point iteration and
+// re-intersects the ray with the plane of the ideal column.
+struct ProjectorModel {
+    float r[9], t[3];       // Rp, Tp
+    float fx, fy, cx, cy, s;
+    float k1, k2, p1, p2, k3;
+};
+
+// The pass count is a template parameter so that the pixel loop is the innermost loop and
+// gets vectorised.
+template <int kPasses>
+SL_SIMD_CLONES void refineUpRow(int n, const float* __restrict dx, const float* __restrict dy,
+                                const float* __restrict up, float* __restrict z,
+                                ProjectorModel m, PlaneCoeffs k) {
+    for (int i = 0; i < n; ++i) {
+        float zi = z[i];
+        const float X0 = dx[i], X1 = dy[i];
+#pragma GCC unroll 4
+        for (int pass = 0; pass < kPasses; ++pass) {
+            // Predicted distorted projector row of the current point.
+            const float px = m.r[0] * X0 * zi + m.r[1] * X1 * zi + m.r[2] * zi + m.t[0];
+            const float py = m.r[3] * X0 * zi + m.r[4] * X1 * zi + m.r[5] * zi + m.t[1];
+            const float pz = m.r[6] * X0 * zi + m.r[7] * X1 * zi + m.r[8] * zi + m.t[2];
+            const float xn = px / pz, yn = py / pz;
+            const float r2 = xn * xn + yn * yn;
+            const float rad = 1.f + r2 * (m.k1 + r2 * (m.k2 + r2 * m.k3));
+            const float yd = yn * rad + m.p1 * (r2 + 2.f * yn * yn) + 2.f * m.p2 * xn * yn;
+            // Distorted normalised pair: measured column, predicted row.
+            const float xdm = (up[i] - m.cx - m.s * yd) / m.fx;
+            float xu = xdm, yu = yd;
+#pragma GCC unroll 4
+            for (int it = 0; it < 4; ++it) {
+                const float q2 = xu * xu + yu * yu;
+                const float inv = 1.f / (1.f + q2 * (m.k1 + q2 * (m.k2 + q2 * m.k3)));
+                const float tx = 2.f * m.p1 * xu * yu + m.p2 * (q2 + 2.f * xu * xu);
+                const float ty = m.p1 * (q2 + 2.f * yu * yu) + 2.f * m.p2 * xu * yu;
+                xu = (xdm - tx) * inv;
+                yu = (yd - ty) * inv;
+            }
+            const float c = m.fx * xu + m.s * yu + m.cx;  // ideal column
+            const float den = (k.a0 * X0 + k.a1 * X1 + k.a2) + c * (k.b0 * X0 + k.b1 * X1 + k.b2);
+            zi = -(k.a3 + c * k.b3) / den;
+        }
+        z[i] = zi;
+    }
+}
+
 }  // namespace
 
 struct Triangulator::Impl {
@@ -139,6 +190,8 @@ struct Triangulator::Impl {
     }
 
     void correctRow(int y, const DecodedMaps& maps, float* out) const;
+    void correctUpRow(int y, const float* up, float* out) const;
+    ProjectorModel model;
 };
 
 Triangulator::Triangulator(const CalibrationData& calibration, const TriangulatorOptions& opt)
@@ -169,6 +222,19 @@ Triangulator::Triangulator(const CalibrationData& calibration, const Triangulato
     m.planeU = planeCoeffs(m.Pp, 0);
     m.planeV = planeCoeffs(m.Pp, 1);
     for (int i = 0; i < 5; ++i) m.projectorDistorted |= calibration.kp[i] != 0.0;
+    ProjectorModel& pm = m.model;
+    for (int i = 0; i < 9; ++i) pm.r[i] = static_cast<float>(calibration.Rp.val[i]);
+    for (int i = 0; i < 3; ++i) pm.t[i] = static_cast<float>(calibration.Tp[i]);
+    pm.fx = static_cast<float>(calibration.Kp(0, 0));
+    pm.fy = static_cast<float>(calibration.Kp(1, 1));
+    pm.cx = static_cast<float>(calibration.Kp(0, 2));
+    pm.cy = static_cast<float>(calibration.Kp(1, 2));
+    pm.s = static_cast<float>(calibration.Kp(0, 1));
+    pm.k1 = static_cast<float>(calibration.kp[0]);
+    pm.k2 = static_cast<float>(calibration.kp[1]);
+    pm.p1 = static_cast<float>(calibration.kp[2]);
+    pm.p2 = static_cast<float>(calibration.kp[3]);
+    pm.k3 = static_cast<float>(calibration.kp[4]);
 }
 
 Triangulator::~Triangulator() = default;
@@ -183,6 +249,39 @@ PointCloud Triangulator::triangulate(const DecodedMaps& maps) const {
     return out;
 }
 
+void Triangulator::Impl::correctUpRow(int y, const float* up, float* out) const {
+    const cv::Vec2f* ray = rays.ptr<cv::Vec2f>(y);
+    const int w = rays.cols;
+    std::vector<float> dx, dy, u, z;
+    std::vector<int> idx;
+    dx.reserve(w);
+    dy.reserve(w);
+    u.reserve(w);
+    z.reserve(w);
+    idx.reserve(w);
+    for (int x = 0; x < w; ++x)
+        if (std::isfinite(out[3 * x + 2])) {
+            idx.push_back(x);
+            dx.push_back(ray[x][0]);
+            dy.push_back(ray[x][1]);
+            u.push_back(up[x]);
+            z.push_back(out[3 * x + 2]);
+        }
+    const int n = static_cast<int>(idx.size());
+    switch (std::clamp(opt.projectorDistortionIterations, 1, 3)) {
+        case 1: refineUpRow<1>(n, dx.data(), dy.data(), u.data(), z.data(), model, planeU); break;
+        case 2: refineUpRow<2>(n, dx.data(), dy.data(), u.data(), z.data(), model, planeU); break;
+        default: refineUpRow<3>(n, dx.data(), dy.data(), u.data(), z.data(), model, planeU); break;
+    }
+    for (size_t i = 0; i < idx.size(); ++i) {
+        const int x = idx[i];
+        const bool ok = (z[i] > opt.minDepth) & (z[i] < opt.maxDepth);
+        out[3 * x] = ok ? z[i] * dx[i] : kNaN;
+        out[3 * x + 1] = ok ? z[i] * dy[i] : kNaN;
+        out[3 * x + 2] = ok ? z[i] : kNaN;
+    }
+}
+
 void Triangulator::Impl::correctRow(int y, const DecodedMaps& maps, float* out) const {
     // Fixed-point refinement for projector distortion: the decoded coordinates are distorted
     // projector pixels; with only one of them known the other is predicted from the current
@@ -195,7 +294,8 @@ void Triangulator::Impl::correctRow(int y, const DecodedMaps& maps, float* out) 
         if (!std::isfinite(out[3 * x + 2])) continue;
         cv::Vec3d X(out[3 * x], out[3 * x + 1], out[3 * x + 2]);
         const cv::Vec3d d(ray[x][0], ray[x][1], 1.0);
-        const int iters = (hasU && hasV) ? 1 : opt.projectorDistortionIterations;
+        // Rare paths (vp only, or both): iterate to convergence (early exit below).
+        const int iters = (hasU && hasV) ? 1 : 10;
         for (int it = 0; it < iters; ++it) {
             const cv::Point2d pred = projectDistorted(X);
             const cv::Point2d ideal = idealProjector(hasU ? up[x] : pred.x, hasV ? vp[x] : pred.y);
@@ -270,7 +370,10 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
             else
                 planeRow(rays, maps.vp.ptr<float>(y), mask, size.width, m.planeV, m.opt.minDepth,
                          m.opt.maxDepth, o);
-            if (correct) m.correctRow(y, maps, o);
+            if (correct && hasU && !hasV)
+                m.correctUpRow(y, maps.up.ptr<float>(y), o);
+            else if (correct)
+                m.correctRow(y, maps, o);
         }
     });
 }

@@ -25,7 +25,7 @@ struct PointCloud {
 
 struct TriangulatorOptions {
     bool correctProjectorDistortion = false;
-    int projectorDistortionIterations = 3;
+    int projectorDistortionIterations = 2;  // refinement passes, 1..3
     // Points outside this depth range (mm) are marked invalid (guards against points behind
     // the camera and near-parallel ray/plane intersections).
     float minDepth = 1.0f;
