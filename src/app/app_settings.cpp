@@ -156,6 +156,8 @@ AppSettings AppSettings::load(QSettings& s) {
         a.calibrationPath.clear();
     }
     a.updateClouds = readBool(s, keys::updateClouds, d.updateClouds);
+    a.correctProjectorDistortion =
+        readBool(s, keys::correctProjectorDistortion, d.correctProjectorDistortion);
     {
         const QVariant v = s.value(keys::colorBy);
         if (v.isValid()) {
@@ -190,6 +192,7 @@ void AppSettings::save(QSettings& s) const {
     s.setValue(keys::outputFolder, outputFolder);
     s.setValue(keys::calibrationPath, calibrationPath);
     s.setValue(keys::updateClouds, updateClouds);
+    s.setValue(keys::correctProjectorDistortion, correctProjectorDistortion);
     s.setValue(keys::colorBy, colorByDepth ? "depth" : "shading");
     s.setValue(keys::maxDisplayPoints, maxDisplayPoints);
     s.sync();

@@ -36,6 +36,7 @@ inline constexpr const char* calibrationPath = "calibration/path";
 inline constexpr const char* updateClouds = "view/updatePointClouds";
 inline constexpr const char* colorBy = "view/colorBy";
 inline constexpr const char* maxDisplayPoints = "view/maxDisplayPoints";
+inline constexpr const char* correctProjectorDistortion = "triangulation/correctProjectorDistortion";
 }  // namespace keys
 
 struct AppSettings {
@@ -61,6 +62,8 @@ struct AppSettings {
     bool updateClouds = true;
     bool colorByDepth = false;
     int maxDisplayPoints = 0;  // 0: automatic (decimate on software OpenGL)
+    // Refine points with the projector lens distortion kp (no effect when kp = 0).
+    bool correctProjectorDistortion = true;
 
     // Reads every key from `s`, logging a warning for each invalid stored value.
     static AppSettings load(QSettings& s);

@@ -115,7 +115,10 @@ bool Pipeline::setUp(const AppSettings& settings, const QString& calibrationPath
         decoder_ = nullptr;
         return false;
     }
-    triangulator_ = new TriangulatorWorker(cache_, calibrationKey(calPath), calibration_);
+    TriangulatorOptions triangulation;
+    triangulation.correctProjectorDistortion = settings.correctProjectorDistortion;
+    triangulator_ =
+        new TriangulatorWorker(cache_, calibrationKey(calPath), calibration_, triangulation);
     triangulator_->setDisplayLimit(displayLimit_.load());
     if (settings.writeClouds) {
         const QString dir =

@@ -91,11 +91,12 @@ void DecoderWorker::drain() {
 // Triangulator
 
 std::shared_ptr<const Triangulator> TriangulatorCache::get(const std::string& key,
-                                                           const CalibrationData& c) {
+                                                           const CalibrationData& c,
+                                                           const TriangulatorOptions& options) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!triangulator_ || key != key_) {
         const auto t0 = Clock::now();
-        triangulator_ = std::make_shared<const Triangulator>(c);
+        triangulator_ = std::make_shared<const Triangulator>(c, options);
         key_ = key;
         logInfo("Triangulator: rays for " + std::to_string(c.frameWidth) + "x" +
                 std::to_string(c.frameHeight) + " prepared in " + fixed1(msSince(t0)) + " ms");
@@ -105,8 +106,12 @@ std::shared_ptr<const Triangulator> TriangulatorCache::get(const std::string& ke
 
 TriangulatorWorker::TriangulatorWorker(std::shared_ptr<TriangulatorCache> cache,
                                        std::string calibrationKey,
-                                       const CalibrationData& calibration)
-    : cache_(std::move(cache)), key_(std::move(calibrationKey)), calibration_(calibration) {}
+                                       const CalibrationData& calibration,
+                                       const TriangulatorOptions& options)
+    : cache_(std::move(cache)),
+      key_(std::move(calibrationKey) + (options.correctProjectorDistortion ? "#kp" : "")),
+      calibration_(calibration),
+      options_(options) {}
 
 TriangulatorWorker::~TriangulatorWorker() = default;
 
@@ -117,7 +122,7 @@ void TriangulatorWorker::post(DecodedPtr maps) {
 
 void TriangulatorWorker::prepare() {
     try {
-        if (!triangulator_) triangulator_ = cache_->get(key_, calibration_);
+        if (!triangulator_) triangulator_ = cache_->get(key_, calibration_, options_);
     } catch (const std::exception& e) {
         logStageError(errors_, "Triangulator", e.what());
     }
@@ -133,7 +138,7 @@ void TriangulatorWorker::drain() {
     if (!item || !*item) return;
     const DecodedPayload& in = **item;
     try {
-        if (!triangulator_) triangulator_ = cache_->get(key_, calibration_);
+        if (!triangulator_) triangulator_ = cache_->get(key_, calibration_, options_);
         const auto t0 = Clock::now();
         auto out = std::make_shared<CloudPayload>();
         triangulator_->triangulate(in.maps, out->cloud);

@@ -53,7 +53,8 @@ class DecoderWorker : public QObject {
 // rays takes a while and Start/Stop should not pay for it every time.
 class TriangulatorCache {
   public:
-    std::shared_ptr<const Triangulator> get(const std::string& key, const CalibrationData& c);
+    std::shared_ptr<const Triangulator> get(const std::string& key, const CalibrationData& c,
+                                            const TriangulatorOptions& options);
 
   private:
     std::mutex mutex_;
@@ -65,7 +66,8 @@ class TriangulatorWorker : public QObject {
     Q_OBJECT
   public:
     TriangulatorWorker(std::shared_ptr<TriangulatorCache> cache, std::string calibrationKey,
-                       const CalibrationData& calibration);
+                       const CalibrationData& calibration,
+                       const TriangulatorOptions& options = {});
     ~TriangulatorWorker() override;
 
     // Decimation limit for the display copy (export always uses the full cloud). Thread-safe.
@@ -93,6 +95,7 @@ class TriangulatorWorker : public QObject {
     std::shared_ptr<TriangulatorCache> cache_;
     std::string key_;
     CalibrationData calibration_;
+    TriangulatorOptions options_;
     std::shared_ptr<const Triangulator> triangulator_;
     std::atomic<int> displayLimit_{150000};
     std::string cloudFolder_;
