@@ -16,12 +16,7 @@ int runPatterns(const Args& args) {
     args.allowOnly({"codec", "screen", "dir", "out"});
     const std::string codec = args.get("codec");
     const auto [W, H] = parseSize(args.get("screen"), "screen");
-    CodecDir dir;
-    try {
-        dir = parseCodecDir(args.get("dir", "h"));
-    } catch (const CodecError& e) {
-        throw UsageError{e.what()};
-    }
+    const CodecDir dir = args.getDir();
     const std::string out = args.get("out");
     std::unique_ptr<Encoder> enc;
     try {

@@ -51,12 +51,7 @@ int runReconstruct(const Args& args) {
     args.allowOnly({"codec", "dir", "calibration", "frames", "out", "up", "vp", "mask", "shading",
                     "correct-projector-distortion"});
     const std::string codec = args.get("codec", "PhaseShift2x3");
-    CodecDir dir;
-    try {
-        dir = parseCodecDir(args.get("dir", "h"));
-    } catch (const CodecError& e) {
-        throw UsageError{e.what()};
-    }
+    const CodecDir dir = args.getDir();
     const std::string calPath = args.get("calibration");
     const std::string framesDir = args.get("frames");
     const std::string out = args.get("out");

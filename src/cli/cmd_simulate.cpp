@@ -35,12 +35,7 @@ cv::Mat depthPreview(const cv::Mat& depth) {
 int runSimulate(const Args& args) {
     args.allowOnly({"rig", "scene", "codec", "dir", "out", "seed", "noise"});
     const std::string codec = args.get("codec", "PhaseShift2x3");
-    CodecDir dir;
-    try {
-        dir = parseCodecDir(args.get("dir", "h"));
-    } catch (const CodecError& e) {
-        throw UsageError{e.what()};
-    }
+    const CodecDir dir = args.getDir();
     const std::string out = args.get("out");
     const std::string noise = args.get("noise", "");
     if (!noise.empty() && noise != "on" && noise != "off")

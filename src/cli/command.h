@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "core/codec/codec.h"
+
 namespace sl::cli {
 
 // Exit codes shared by all commands.
@@ -35,6 +37,8 @@ public:
     std::string get(const std::string& name, const std::string& fallback) const;
     std::vector<std::string> getAll(const std::string& name) const;  // repeated or multi-valued
     int getInt(const std::string& name, int fallback) const;
+    // The --dir option (h, v or both; default h) as a CodecDir; throws UsageError.
+    CodecDir getDir() const;
     double getDouble(const std::string& name, double fallback) const;
     const std::vector<std::string>& positional() const { return positional_; }
     // Throws UsageError for options not in `known`.

@@ -98,6 +98,14 @@ int Args::getInt(const std::string& name, int fallback) const {
     }
 }
 
+CodecDir Args::getDir() const {
+    try {
+        return parseCodecDir(get("dir", "h"));
+    } catch (const CodecError& e) {
+        throw UsageError{e.what()};
+    }
+}
+
 double Args::getDouble(const std::string& name, double fallback) const {
     if (!has(name)) return fallback;
     const std::string v = get(name);
