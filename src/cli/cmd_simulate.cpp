@@ -33,6 +33,8 @@ cv::Mat depthPreview(const cv::Mat& depth) {
 }
 
 int runSimulate(const Args& args) {
+    // A whole calibration set (board poses) instead of one scan: same as simulate-calibration.
+    if (args.flag("calibration-set")) return commands().at("simulate-calibration").run(args);
     args.allowOnly({"rig", "scene", "codec", "dir", "out", "seed", "noise"});
     const std::string codec = args.get("codec", "PhaseShift2x3");
     const CodecDir dir = args.getDir();
@@ -113,8 +115,10 @@ SL_CLI_COMMAND(Command{
     "  --scene S    scene .yml; default: the shipped default scene\n"
     "  --seed N     noise seed (default: the rig's)\n"
     "  --noise on|off  shot and read noise (quantisation always applies)\n\n"
+    "With --calibration-set it renders a calibration set instead (board poses, 12 Calibration\n"
+    "frames each; options as 'slstudio-cli simulate-calibration --help').\n\n"
     "Exit codes: 0 ok, 2 bad command line, 3 unreadable rig/scene, 4 output not writable.\n",
-    {},
+    {"calibration-set", "no-noise", "no-background"},
     runSimulate});
 
 }  // namespace sl::cli

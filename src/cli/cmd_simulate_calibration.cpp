@@ -28,7 +28,7 @@ const char* kSimCalUsage =
 
 int runSimulateCalibration(const Args& args) {
     args.allowOnly({"out", "rig", "target", "rows", "cols", "size", "diameter", "poses", "seed",
-                    "no-noise", "no-background"});
+                    "no-noise", "no-background", "calibration-set"});
     const std::string out = args.get("out");
     VirtualCalibrationOptions o;
     try {

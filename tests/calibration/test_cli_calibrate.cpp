@@ -50,3 +50,33 @@ TEST(CliCalibrate, UsageErrorsAndTooFewViews) {
 
 }  // namespace
 }  // namespace sl
+
+namespace sl {
+namespace {
+
+// `simulate --calibration-set` renders a calibration set that `calibrate` accepts.
+TEST(CliCalibrate, SimulateRendersACalibrationSet) {
+    const std::string dir = test::makeTempDir("simcal");
+    std::string out;
+    ASSERT_EQ(test::runCommand(test::cliPath() + " simulate --calibration-set --out " + dir +
+                                   "/set --poses 3 --no-background",
+                               &out),
+              0)
+        << out;
+    for (int i = 1; i <= 3; ++i) {
+        const std::string seq = dir + "/set/calseq" + std::to_string(i);
+        EXPECT_EQ(test::runCommand("test -s " + seq + "/frameSeq_00.png && test -s " + seq +
+                                   "/frameSeq_11.png && ! test -e " + seq + "/frameSeq_12.png"),
+                  0)
+            << seq;
+    }
+    EXPECT_EQ(test::runCommand("test -s " + dir + "/set/true_calibration.xml"), 0);
+    EXPECT_EQ(test::runCommand(test::cliPath() + " simulate --calibration-set --out " + dir +
+                                   "/bad --poses 3 --codec GrayCode",
+                               &out),
+              2)
+        << out;
+}
+
+}  // namespace
+}  // namespace sl
