@@ -67,11 +67,7 @@ TEST_P(Robustness, StrongAmbientLightDoesNotChangeTheResult) {
 
 TEST_P(Robustness, ProjectorGammaCausesNoGrossErrors) {
     const std::string name = GetParam();
-    if (name == "FastRatio")
-        GTEST_SKIP() << "known limitation: FastRatio reads the coordinate from one intensity level "
-                        "and cannot detect an uncompensated gamma (docs/codecs.md)";
-    if (name == "PhaseShiftModulated" || name == "PhaseShiftMicro" ||
-        name == "PhaseShiftDescatter")
+    if (name == "PhaseShiftMicro" || name == "PhaseShiftDescatter")
         GTEST_SKIP() << "known limitation: gamma 2.2 biases this codec's 3-step one-period cue (or "
                         "single-frame pitches) by more than a quarter fine period, which the "
                         "consistency test cannot always see (docs/codecs.md)";
@@ -81,7 +77,15 @@ TEST_P(Robustness, ProjectorGammaCausesNoGrossErrors) {
     std::printf("[ robustness ] %s gamma 2.2: rms %.3f px, max %.3f px, valid %.1f %%, gross %ld\n",
                 name.c_str(), o.err.rms, o.err.maxAbs, 100 * o.err.completeness(), o.err.bad);
     EXPECT_EQ(o.err.bad, 0) << name;
-    EXPECT_GE(o.err.completeness(), 0.5) << name;
+    if (name == "FastRatio") {
+        // Three frames cannot identify a non-linear response, only detect it (negative implied
+        // dark level, fast_ratio.h): the whole view is masked (0 % valid at gamma 2.2).
+        EXPECT_LT(o.err.completeness(), 0.01) << name << ": uncompensated gamma not detected";
+    } else {
+        // PhaseShiftModulated measures gamma on its ambient-free carrier and corrects the phase
+        // (phase_shift_modulated.cpp): 100 % valid, 0.03 px rms at gamma 2.2.
+        EXPECT_GE(o.err.completeness(), 0.5) << name;
+    }
 }
 
 // A vertical step in the projector coordinate (a depth edge) with 50/50 mixed pixels on it.

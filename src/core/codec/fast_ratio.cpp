@@ -36,7 +36,11 @@ AxisMaps FastRatioDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a)
                 const float c = (v + 0.5f) * colPerLevel - 0.5f;
                 const float cc = c < 0 ? 0 : (c > maxCoord ? maxCoord : c);
                 u[x] = cc;
-                const bool ok = (d > kMinContrast) & (i2[x] < 255) & (v > -0.5f) & (v < 255.5f);
+                // Level-0 response implied by a linear projector: I(0) = I1 − 128·(I2 − I1)/127.
+                // A dark level below zero means the response is not linear (see the header).
+                const float dark = (255.0f * i1[x] - 128.0f * i2[x]) / 127.0f;
+                const bool linear = dark > -(kDarkSlack + kDarkSlackRel * d);
+                const bool ok = (d > kMinContrast) & (i2[x] < 255) & (v > -0.5f) & (v < 255.5f) & linear;
                 m[x] = ok ? 255 : 0;
             }
         }

@@ -1,6 +1,8 @@
 #include "core/codec/phase_shift_modulated.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "core/codec/axis_codec.h"
 #include "core/codec/phase_chain.h"
@@ -13,6 +15,125 @@ constexpr int kPeriodsX = 24, kPeriodsY = 16;
 int countFor(const CodecParams& p) {
     codecAxes(p);  // validates
     return 9 + (hasHorizontal(p.dir) ? 3 : 0) + (hasVertical(p.dir) ? 3 : 0);
+}
+
+// Projector response self-calibration. The carrier demodulation D_j = |F1| removes the ambient
+// term, so D_j is proportional to the column carrier seen through the projector response R:
+// D_j ∝ R(½ + ½cos(θ − 2πj/3)). For a linear projector its 3-step modulation depth
+// (amplitude / mean) is exactly 1 at every pixel, whatever the scene; a power-law response
+// R(v) = v^γ raises it (mean depth 1.38 at γ = 2.2). The mean depth over the image therefore
+// measures γ, and the 3-step phase error of a full-contrast sinusoid seen through v^γ (up to
+// ±0.28 rad at γ = 2.2, i.e. ±4.5 % of the axis on the one-period cue) is then a known function
+// of the phase that is inverted for the cue and the fine phase alike.
+void threeStepOf(double theta, double gamma, double& phase, double& depth) {
+    double S = 0, C = 0, M = 0;
+    for (int k = 0; k < 3; ++k) {
+        const double ph = 2 * CV_PI * k / 3;
+        const double v = std::pow(0.5 + 0.5 * std::cos(theta - ph), gamma);
+        S += v * std::sin(ph);
+        C += v * std::cos(ph);
+        M += v;
+    }
+    phase = std::atan2(S, C);
+    depth = M > 0 ? 2.0 * std::hypot(S, C) / M : 0.0;
+}
+double meanDepth(double gamma) {
+    double sum = 0;
+    const int n = 96;
+    for (int i = 0; i < n; ++i) {
+        double ph, d;
+        threeStepOf(2 * CV_PI * (i + 0.5) / n, gamma, ph, d);
+        sum += d;
+    }
+    return sum / n;
+}
+double gammaFromDepth(double depth) {
+    double lo = 0.3, hi = 4.0;
+    if (depth <= meanDepth(lo)) return lo;
+    if (depth >= meanDepth(hi)) return hi;
+    for (int it = 0; it < 40; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (meanDepth(mid) < depth ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+// measured phase (bin) -> true phase, for a response v^γ. Empty when γ is close to 1.
+struct PhaseCorrection {
+    static constexpr int kBins = 2048;
+    std::vector<float> lut;
+    explicit PhaseCorrection(double gamma) {
+        if (std::abs(gamma - 1.0) < 0.03) return;  // below the noise of the estimate
+        lut.resize(kBins + 1);
+        for (int b = 0; b <= kBins; ++b) {
+            const double e = 2 * CV_PI * b / kBins;
+            // est(θ) − θ is 2π-periodic and small; est is monotone, so bisect around e.
+            double lo = e - 1.2, hi = e + 1.2;
+            for (int it = 0; it < 30; ++it) {
+                const double mid = 0.5 * (lo + hi);
+                double ph, d;
+                threeStepOf(mid, gamma, ph, d);
+                const double err = std::remainder(ph - mid, 2 * CV_PI);
+                (mid + err < e ? lo : hi) = mid;
+            }
+            double t = std::fmod(0.5 * (lo + hi), 2 * CV_PI);
+            lut[b] = static_cast<float>(t < 0 ? t + 2 * CV_PI : t);
+        }
+    }
+    void apply(float* phase, int n) const {
+        if (lut.empty()) return;
+        const float sc = kBins / kernels::kTwoPi;
+        for (int i = 0; i < n; ++i) {
+            const float f = phase[i] * sc;
+            int b = static_cast<int>(f);
+            b = b < 0 ? 0 : (b >= kBins ? kBins - 1 : b);
+            const float w = f - b;
+            float a = lut[b], c = lut[b + 1];
+            if (c < a - kernels::kPi) c += kernels::kTwoPi;  // wrap between the two entries
+            float t = a + w * (c - a);
+            phase[i] = t >= kernels::kTwoPi ? t - kernels::kTwoPi : t;
+        }
+    }
+};
+
+// Carrier removal for one axis: D_j = |F1| over the three frames that share carrier j.
+inline void carrierFree(const uchar* const* I, int axis, int n, float* const* D) {
+    for (int j = 0; j < 3; ++j) {
+        const uchar *a, *b, *c;
+        if (axis == 0) a = I[3 * j], b = I[3 * j + 1], c = I[3 * j + 2];
+        else a = I[j], b = I[3 + j], c = I[6 + j];
+        float* d = D[j];
+        for (int i = 0; i < n; ++i) {
+            const float re = a[i] - 0.5f * (float(b[i]) + float(c[i]));
+            const float im = 0.8660254f * (float(b[i]) - float(c[i]));
+            d[i] = std::sqrt(re * re + im * im);
+        }
+    }
+}
+
+// Mean 3-step modulation depth of D over well-lit, unclipped pixels of every 4th row.
+double estimateGamma(const FrameSequence& frames, int axis) {
+    const int n = frames[0].cols;
+    std::vector<float> buf(3 * n);
+    float* D[3] = {buf.data(), buf.data() + n, buf.data() + 2 * n};
+    double sum = 0;
+    long count = 0;
+    for (int y = 0; y < frames[0].rows; y += 4) {
+        const uchar* I[9];
+        for (int k = 0; k < 9; ++k) I[k] = frames[k].ptr<uchar>(y);
+        carrierFree(I, axis, n, D);
+        for (int i = 0; i < n; ++i) {
+            uchar mx = 0;
+            for (int k = 0; k < 9; ++k) mx = std::max(mx, I[k][i]);
+            const float re = D[0][i] - 0.5f * (D[1][i] + D[2][i]);
+            const float im = 0.8660254f * (D[1][i] - D[2][i]);
+            const float mean = (D[0][i] + D[1][i] + D[2][i]) / 3.0f;
+            const float amp = (2.0f / 3.0f) * std::sqrt(re * re + im * im);
+            if (mx == 255 || amp < 20.0f || mean <= 0) continue;
+            sum += amp / mean;
+            ++count;
+        }
+    }
+    return count > 100 ? gammaFromDepth(sum / count) : 1.0;
 }
 }  // namespace
 
@@ -65,6 +186,8 @@ DecodedMaps PhaseShiftModulatedDecoder::decode(const FrameSequence& frames) cons
     if (doH) out.up.create(size, CV_32F);
     if (doV) out.vp.create(size, CV_32F);
     const kernels::StepWeights w3 = kernels::StepWeights::uniform(3);
+    const double gamma = estimateGamma(frames, doH ? 0 : 1);
+    const PhaseCorrection corr(gamma);
     kernels::forRows(size.height, [&](int r0, int r1) {
         kernels::RowScratch s(8, n);
         float *S = s.row(0), *C = s.row(1), *phase = s.row(2), *amp = s.row(3), *coarse = s.row(4);
@@ -84,23 +207,13 @@ DecodedMaps PhaseShiftModulatedDecoder::decode(const FrameSequence& frames) cons
             bool first = true;
             for (int axis = 0; axis < 2; ++axis) {
                 if ((axis == 0 && !doH) || (axis == 1 && !doV)) continue;
-                // Carrier removal: D_j = |F1| over the three frames that share carrier j.
-                for (int j = 0; j < 3; ++j) {
-                    const uchar *a, *b, *c;
-                    if (axis == 0) a = I[3 * j], b = I[3 * j + 1], c = I[3 * j + 2];
-                    else a = I[j], b = I[3 + j], c = I[6 + j];
-                    float* d = D[j];
-                    for (int i = 0; i < n; ++i) {
-                        const float re = a[i] - 0.5f * (float(b[i]) + float(c[i]));
-                        const float im = 0.8660254f * (float(b[i]) - float(c[i]));
-                        d[i] = std::sqrt(re * re + im * im);
-                    }
-                }
+                carrierFree(I, axis, n, D);
                 for (int i = 0; i < n; ++i) {
                     S[i] = w3.s[0] * D[0][i] + w3.s[1] * D[1][i] + w3.s[2] * D[2][i];
                     C[i] = w3.c[0] * D[0][i] + w3.c[1] * D[1][i] + w3.c[2] * D[2][i];
                 }
                 kernels::phaseRow(S, C, 1.0f, n, phase, amp);
+                corr.apply(phase, n);
                 const int L = axis == 0 ? params_.screenCols : params_.screenRows;
                 const int periods = axis == 0 ? kPeriodsX : kPeriodsY;
                 const uchar* cue[3] = {frames[cueFrame].ptr<uchar>(y), frames[cueFrame + 1].ptr<uchar>(y),
@@ -109,6 +222,7 @@ DecodedMaps PhaseShiftModulatedDecoder::decode(const FrameSequence& frames) cons
                 float* cphase = s.row(0);  // S is free again
                 kernels::accumulateRow(cue, w3, n, cphase, C, nullptr, mxc.data());
                 kernels::phaseRow(cphase, C, 1.0f, n, cphase, nullptr);
+                corr.apply(cphase, n);
                 const float scale = L / kernels::kTwoPi;
                 for (int i = 0; i < n; ++i) coarse[i] = cphase[i] * scale;
                 float* coord = axis == 0 ? out.up.ptr<float>(y) : out.vp.ptr<float>(y);
