@@ -99,6 +99,7 @@ void PreferencesDialog::setValues(const AppSettings& s) {
     ui_->writeFramesCheck->setChecked(s.writeFrames);
     ui_->writeCloudsCheck->setChecked(s.writeClouds);
     ui_->folderEdit->setText(s.outputFolder);
+    ui_->projectorDistortionCheck->setChecked(s.correctProjectorDistortion);
     updateTriggerFields();
 }
 
@@ -126,6 +127,7 @@ AppSettings PreferencesDialog::result() const {
     s.continuous = !ui_->singleRadio->isChecked();
     s.writeFrames = ui_->writeFramesCheck->isChecked();
     s.writeClouds = ui_->writeCloudsCheck->isChecked();
+    s.correctProjectorDistortion = ui_->projectorDistortionCheck->isChecked();
     s.outputFolder = ui_->folderEdit->text().trimmed().isEmpty()
                          ? defaultOutputFolder()
                          : ui_->folderEdit->text().trimmed();

@@ -76,13 +76,19 @@ class PreferencesTest : public QObject {
             combo->setCurrentIndex(gray);
             dlg->findChild<QSpinBox*>("delaySpin")->setValue(75);
             dlg->findChild<QCheckBox*>("verticalCheck")->setChecked(true);
+            auto* kp = dlg->findChild<QCheckBox*>("projectorDistortionCheck");
+            QVERIFY(kp);
+            QVERIFY(kp->isChecked());  // on by default
+            kp->setChecked(false);
             w.acceptPreferences(*dlg);
         }
         MainWindow restarted;
         QCOMPARE(QString::fromStdString(restarted.settings().codec), QString("GrayCode"));
         QCOMPARE(restarted.settings().triggerDelayMs, 75);
         QVERIFY(restarted.settings().direction == CodecDir::Both);
+        QVERIFY(!restarted.settings().correctProjectorDistortion);
         std::unique_ptr<PreferencesDialog> dlg(restarted.createPreferencesDialog());
+        QVERIFY(!dlg->findChild<QCheckBox*>("projectorDistortionCheck")->isChecked());
         QCOMPARE(dlg->findChild<QComboBox*>("codecCombo")->currentData().toString(),
                  QString("GrayCode"));
         QCOMPARE(dlg->findChild<QSpinBox*>("delaySpin")->value(), 75);
