@@ -235,4 +235,78 @@ void forRows(int rows, const std::function<void(int, int)>& fn) {
     });
 }
 
+void threeStepThroughGamma(double theta, double gamma, double& phase, double& depth) {
+    double S = 0, C = 0, M = 0;
+    for (int k = 0; k < 3; ++k) {
+        const double ph = 2 * CV_PI * k / 3;
+        const double v = std::pow(0.5 + 0.5 * std::cos(theta - ph), gamma);
+        S += v * std::sin(ph);
+        C += v * std::cos(ph);
+        M += v;
+    }
+    phase = std::atan2(S, C);
+    depth = M > 0 ? 2.0 * std::hypot(S, C) / M : 0.0;
+}
+static double meanDepth(double gamma) {
+    double sum = 0;
+    const int n = 96;
+    for (int i = 0; i < n; ++i) {
+        double ph, d;
+        threeStepThroughGamma(2 * CV_PI * (i + 0.5) / n, gamma, ph, d);
+        sum += d;
+    }
+    return sum / n;
+}
+double gammaFromThreeStepDepth(double depth) {
+    double lo = 0.3, hi = 4.0;
+    if (depth <= meanDepth(lo)) return lo;
+    if (depth >= meanDepth(hi)) return hi;
+    for (int it = 0; it < 40; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (meanDepth(mid) < depth ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
+GammaPhaseCorrection::GammaPhaseCorrection(double gamma) {
+    if (std::abs(gamma - 1.0) < 0.03) return;  // below the noise of the estimate
+    // Forward map θ -> measured phase on a fine grid (monotone, error 2π-periodic and well
+    // below π), extended by a quarter turn on each side, then inverted by one merge walk.
+    const int M = 4 * kBins, pad = M / 4;
+    std::vector<double> th(M + 2 * pad + 1), est(M + 2 * pad + 1);
+    for (int j = -pad; j <= M + pad; ++j) {
+        const double t = 2 * CV_PI * j / M;
+        double ph, d;
+        threeStepThroughGamma(t, gamma, ph, d);
+        th[j + pad] = t;
+        est[j + pad] = t + std::remainder(ph - t, 2 * CV_PI);
+    }
+    lut_.resize(kBins + 1);
+    size_t j = 0;
+    for (int b = 0; b <= kBins; ++b) {
+        const double e = 2 * CV_PI * b / kBins;
+        while (j + 2 < est.size() && est[j + 1] <= e) ++j;
+        const double de = est[j + 1] - est[j];
+        const double w = de > 0 ? std::min(1.0, std::max(0.0, (e - est[j]) / de)) : 0.0;
+        double t = std::fmod(th[j] + w * (th[j + 1] - th[j]), 2 * CV_PI);
+        lut_[b] = static_cast<float>(t < 0 ? t + 2 * CV_PI : t);
+    }
+}
+
+void GammaPhaseCorrection::apply(float* phase, int n) const {
+    if (lut_.empty()) return;
+    const float sc = kBins / kTwoPi;
+    for (int i = 0; i < n; ++i) {
+        const float f = phase[i] * sc;
+        int b = static_cast<int>(f);
+        b = b < 0 ? 0 : (b >= kBins ? kBins - 1 : b);
+        const float w = f - b;
+        float a = lut_[b], c = lut_[b + 1];
+        if (c < a - kPi) c += kTwoPi;  // wrap between the two entries
+        float t = a + w * (c - a);
+        phase[i] = t >= kTwoPi ? t - kTwoPi : t;
+    }
+}
+
+
 }  // namespace sl::kernels

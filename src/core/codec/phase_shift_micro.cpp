@@ -1,6 +1,8 @@
 #include "core/codec/phase_shift_micro.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "core/codec/phase_kernels.h"
 #include "core/error.h"
@@ -86,6 +88,74 @@ inline int bestCandidate(const float* v, const float* T, const float* H, int K, 
     return best;
 }
 
+// Projector response v^γ (γ ≠ 1): the 3-step phase is corrected for the response's harmonics,
+// offset A0 and gain G are fitted to the three shifted frames through v^γ, and each single
+// frame is linearised, cos = 2·((I − A0)/G)^(1/γ) − 1, before the same candidate search.
+// Returns false where the pixel cannot be evaluated.
+bool gammaPixel(const uchar* const* I, int x, float measured, double gamma,
+                const kernels::GammaPhaseCorrection& corr, const MicroTables& tab, float binScale,
+                float& theta, int& best, float& dist) {
+    theta = measured;
+    corr.apply(&theta, 1);
+    // Model values of the three shifted frames (phase shifts +2πk/3, see the encoder).
+    double s[3], ms = 0, mi = 0;
+    for (int k = 0; k < 3; ++k) {
+        s[k] = std::pow(0.5 + 0.5 * std::cos(theta + 2 * CV_PI * k / 3), gamma);
+        ms += s[k] / 3;
+        mi += I[k][x] / 3.0;
+    }
+    double sxx = 0, sxy = 0;
+    for (int k = 0; k < 3; ++k) sxx += (s[k] - ms) * (s[k] - ms), sxy += (s[k] - ms) * (I[k][x] - mi);
+    if (!(sxx > 1e-6)) return false;
+    const double G = sxy / sxx, A0 = mi - G * ms;
+    if (!(G > 10)) return false;
+    static const float sign[9] = {-1, 1, -1, 1, -1, 1, -1, 1, -1};
+    float v[9];
+    const double invG = 1.0 / G, invGamma = 1.0 / gamma;
+    for (int i = 0; i < 9; ++i) {
+        const double w = std::min(1.0, std::max(0.0, (I[3 + i][x] - A0) * invG));
+        v[i] = sign[i] * static_cast<float>(2 * std::pow(w, invGamma) - 1);
+    }
+    int bin = static_cast<int>(theta * binScale);
+    bin = bin < 0 ? 0 : (bin >= kBins ? kBins - 1 : bin);
+    const float* T = tab.T.data() + static_cast<size_t>(bin) * 9 * tab.Kpad;
+    const float* H = tab.half.data() + static_cast<size_t>(bin) * tab.Kpad;
+    best = tab.Kpad == 32 ? bestCandidate<32>(v, T, H, tab.K, dist)
+           : tab.Kpad == 24 ? bestCandidate<24>(v, T, H, tab.K, dist)
+           : tab.Kpad == 16 ? bestCandidate<16>(v, T, H, tab.K, dist)
+                            : bestCandidate<8>(v, T, H, tab.K, dist);
+    return true;
+}
+
+// Mean match residual (capped, so that wrong matches weigh alike) over a sparse sample of
+// well-lit pixels for a trial γ.
+double sampleResidual(const cv::Mat* frames, double gamma, const MicroTables& tab,
+                      const kernels::StepWeights& w, float binScale) {
+    const kernels::GammaPhaseCorrection corr(gamma);
+    const int n = frames[0].cols;
+    std::vector<float> S(n), C(n), A(n), ph(n), B(n);
+    std::vector<uchar> mx(n);
+    double sum = 0;
+    long count = 0;
+    for (int y = 4; y < frames[0].rows; y += 16) {
+        const uchar* I[12];
+        for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(y);
+        kernels::accumulateRow(I, w, n, S.data(), C.data(), A.data(), mx.data());
+        kernels::phaseRow(S.data(), C.data(), 1.0f, n, ph.data(), B.data());
+        for (int x = 2; x < n; x += 8) {
+            uchar peak = mx[x];
+            for (int k = 3; k < 12; ++k) peak = std::max(peak, I[k][x]);
+            if (!(2 * B[x] > 20.0f) || peak == 255) continue;
+            float theta, dist;
+            int best;
+            if (!gammaPixel(I, x, ph[x], gamma, corr, tab, binScale, theta, best, dist)) continue;
+            sum += std::min(dist, 0.2f);
+            ++count;
+        }
+    }
+    return count > 50 ? sum / count : 1e9;
+}
+
 struct MicroRowArgs {
     const uchar* const* I;
     const float *A, *B, *phase;
@@ -94,6 +164,8 @@ struct MicroRowArgs {
     float* u;
     uchar* m;
     const uchar* mx;
+    double gamma;
+    const kernels::GammaPhaseCorrection* corr;
 };
 
 SL_KERNEL_CLONES
@@ -107,6 +179,15 @@ void microRow(const MicroRowArgs& a, int n) {
         if (!(2 * b > 20.0f) || peak == 255) {
             a.m[x] = 0;
             a.u[x] = 0;
+            continue;
+        }
+        if (a.corr->active()) {
+            float theta, dist;
+            int best;
+            const bool ok = gammaPixel(a.I, x, a.phase[x], a.gamma, *a.corr, tab, a.binScale, theta, best, dist);
+            const float coord = (theta / kernels::kTwoPi + best) * a.p0;
+            a.u[x] = ok ? coord : 0;
+            a.m[x] = (ok && dist < 0.1f && coord < a.length) ? 255 : 0;
             continue;
         }
         float v[9];
@@ -140,6 +221,19 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     out.mask.create(size, CV_8U);
     out.shading.create(size, CV_8U);
     const float binScale = kBins / kernels::kTwoPi;
+    // Projector response: the γ (1 to 3 in steps of 0.1) whose model leaves the smallest match
+    // residual on a sparse sample; γ = 1 unless another one fits clearly better.
+    double gamma = 1.0;
+    {
+        const double r1 = sampleResidual(frames, 1.0, tab, w, binScale);
+        double bestR = r1;
+        for (int g = 11; g <= 30; ++g) {
+            const double r = sampleResidual(frames, g / 10.0, tab, w, binScale);
+            if (r < bestR) bestR = r, gamma = g / 10.0;
+        }
+        if (!(bestR < 0.5 * r1)) gamma = 1.0;
+    }
+    const kernels::GammaPhaseCorrection corr(gamma);
     kernels::forRows(size.height, [&](int r0, int r1) {
         kernels::RowScratch s(5, n);
         float *S = s.row(0), *C = s.row(1), *A = s.row(2), *phase = s.row(3), *B = s.row(4);
@@ -153,7 +247,7 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
             uchar* m = out.mask.ptr<uchar>(y);
             uchar* sh = out.shading.ptr<uchar>(y);
             kernels::toShadingRow(B, 2.0f, n, sh);
-            MicroRowArgs args{I, A, B, phase, &tab, binScale, float(p0), float(a.length), u, m, mx.data()};
+            MicroRowArgs args{I, A, B, phase, &tab, binScale, float(p0), float(a.length), u, m, mx.data(), gamma, &corr};
             microRow(args, n);
             kernels::maskEdgeRow(u, float(a.length), n, m);
         }

@@ -8,6 +8,8 @@
 // search per pixel instead of the original's search over every column), and the coordinate is
 // (θ0/2π + k)·p0 with the true pitch (the original truncated W/p0 to an integer, a 1.3 % scale
 // error). Writes no files. Works along either axis; "both" is H block then V block.
+// An uncompensated power-law projector response v^γ is fitted per sequence by the match
+// residual and undone before the search (see docs/codecs.md, "Projector gamma").
 #pragma once
 
 #include "core/codec/axis_codec.h"

@@ -25,76 +25,6 @@ int countFor(const CodecParams& p) {
 // measures γ, and the 3-step phase error of a full-contrast sinusoid seen through v^γ (up to
 // ±0.28 rad at γ = 2.2, i.e. ±4.5 % of the axis on the one-period cue) is then a known function
 // of the phase that is inverted for the cue and the fine phase alike.
-void threeStepOf(double theta, double gamma, double& phase, double& depth) {
-    double S = 0, C = 0, M = 0;
-    for (int k = 0; k < 3; ++k) {
-        const double ph = 2 * CV_PI * k / 3;
-        const double v = std::pow(0.5 + 0.5 * std::cos(theta - ph), gamma);
-        S += v * std::sin(ph);
-        C += v * std::cos(ph);
-        M += v;
-    }
-    phase = std::atan2(S, C);
-    depth = M > 0 ? 2.0 * std::hypot(S, C) / M : 0.0;
-}
-double meanDepth(double gamma) {
-    double sum = 0;
-    const int n = 96;
-    for (int i = 0; i < n; ++i) {
-        double ph, d;
-        threeStepOf(2 * CV_PI * (i + 0.5) / n, gamma, ph, d);
-        sum += d;
-    }
-    return sum / n;
-}
-double gammaFromDepth(double depth) {
-    double lo = 0.3, hi = 4.0;
-    if (depth <= meanDepth(lo)) return lo;
-    if (depth >= meanDepth(hi)) return hi;
-    for (int it = 0; it < 40; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        (meanDepth(mid) < depth ? lo : hi) = mid;
-    }
-    return 0.5 * (lo + hi);
-}
-// measured phase (bin) -> true phase, for a response v^γ. Empty when γ is close to 1.
-struct PhaseCorrection {
-    static constexpr int kBins = 2048;
-    std::vector<float> lut;
-    explicit PhaseCorrection(double gamma) {
-        if (std::abs(gamma - 1.0) < 0.03) return;  // below the noise of the estimate
-        lut.resize(kBins + 1);
-        for (int b = 0; b <= kBins; ++b) {
-            const double e = 2 * CV_PI * b / kBins;
-            // est(θ) − θ is 2π-periodic and small; est is monotone, so bisect around e.
-            double lo = e - 1.2, hi = e + 1.2;
-            for (int it = 0; it < 30; ++it) {
-                const double mid = 0.5 * (lo + hi);
-                double ph, d;
-                threeStepOf(mid, gamma, ph, d);
-                const double err = std::remainder(ph - mid, 2 * CV_PI);
-                (mid + err < e ? lo : hi) = mid;
-            }
-            double t = std::fmod(0.5 * (lo + hi), 2 * CV_PI);
-            lut[b] = static_cast<float>(t < 0 ? t + 2 * CV_PI : t);
-        }
-    }
-    void apply(float* phase, int n) const {
-        if (lut.empty()) return;
-        const float sc = kBins / kernels::kTwoPi;
-        for (int i = 0; i < n; ++i) {
-            const float f = phase[i] * sc;
-            int b = static_cast<int>(f);
-            b = b < 0 ? 0 : (b >= kBins ? kBins - 1 : b);
-            const float w = f - b;
-            float a = lut[b], c = lut[b + 1];
-            if (c < a - kernels::kPi) c += kernels::kTwoPi;  // wrap between the two entries
-            float t = a + w * (c - a);
-            phase[i] = t >= kernels::kTwoPi ? t - kernels::kTwoPi : t;
-        }
-    }
-};
-
 // Carrier removal for one axis: D_j = |F1| over the three frames that share carrier j.
 inline void carrierFree(const uchar* const* I, int axis, int n, float* const* D) {
     for (int j = 0; j < 3; ++j) {
@@ -133,7 +63,7 @@ double estimateGamma(const FrameSequence& frames, int axis) {
             ++count;
         }
     }
-    return count > 100 ? gammaFromDepth(sum / count) : 1.0;
+    return count > 100 ? kernels::gammaFromThreeStepDepth(sum / count) : 1.0;
 }
 }  // namespace
 
@@ -187,7 +117,7 @@ DecodedMaps PhaseShiftModulatedDecoder::decode(const FrameSequence& frames) cons
     if (doV) out.vp.create(size, CV_32F);
     const kernels::StepWeights w3 = kernels::StepWeights::uniform(3);
     const double gamma = estimateGamma(frames, doH ? 0 : 1);
-    const PhaseCorrection corr(gamma);
+    const kernels::GammaPhaseCorrection corr(gamma);
     kernels::forRows(size.height, [&](int r0, int r1) {
         kernels::RowScratch s(8, n);
         float *S = s.row(0), *C = s.row(1), *phase = s.row(2), *amp = s.row(3), *coarse = s.row(4);
