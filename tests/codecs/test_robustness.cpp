@@ -67,10 +67,6 @@ TEST_P(Robustness, StrongAmbientLightDoesNotChangeTheResult) {
 
 TEST_P(Robustness, ProjectorGammaCausesNoGrossErrors) {
     const std::string name = GetParam();
-    if (name == "PhaseShiftDescatter")
-        GTEST_SKIP() << "known limitation: gamma 2.2 biases this codec's 3-step one-period cue by "
-                        "more than a quarter fine period, which the consistency test cannot always "
-                        "see (docs/codecs.md)";
     Radiometry rad;
     rad.gamma = 2.2;
     const Outcome o = run(name, planeView(), rad);
@@ -85,7 +81,9 @@ TEST_P(Robustness, ProjectorGammaCausesNoGrossErrors) {
         // PhaseShiftModulated measures gamma on its ambient-free carrier and corrects the phase
         // (phase_shift_modulated.cpp): 100 % valid, 0.03 px rms at gamma 2.2. PhaseShiftMicro
         // fits gamma by its match residual and linearises (phase_shift_micro.cpp): 100 % valid,
-        // 0.04 px rms.
+        // 0.04 px rms. PhaseShiftDescatter fits gamma by the constancy of its fine/cue amplitude
+        // ratio and linearises (phase_shift_descatter.cpp): 80.6 % valid (82 % at gamma 1, its
+        // single-axis ambiguity mask), 0.15 px rms.
         EXPECT_GE(o.err.completeness(), 0.5) << name;
     }
 }

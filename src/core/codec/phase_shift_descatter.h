@@ -16,6 +16,8 @@
 //    ψh = a + 2πr/200 and ψv = 2πr/pv + 2πc/200 form a 2x2 linear system in (c, r), solved
 //    exactly after choosing the integer periods with the cues.
 //  * Vertical only: the horizontal case transposed.
+// An uncompensated power-law projector response v^γ is fitted per sequence (the fine/cue
+// amplitude ratio must not vary with the phase) and undone before decoding (docs/codecs.md).
 #pragma once
 
 #include "core/codec/axis_codec.h"
