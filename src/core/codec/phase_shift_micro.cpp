@@ -223,15 +223,21 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     const float binScale = kBins / kernels::kTwoPi;
     // Projector response: the γ (1 to 3 in steps of 0.1) whose model leaves the smallest match
     // residual on a sparse sample; γ = 1 unless another one fits clearly better.
+    // Linear projectors are the common case: two probes (γ 1.5 and 2.2) decide whether the
+    // full search is needed at all, which keeps its cost off ordinary decodes.
     double gamma = 1.0;
     {
         const double r1 = sampleResidual(frames, 1.0, tab, w, binScale);
-        double bestR = r1;
-        for (int g = 11; g <= 30; ++g) {
-            const double r = sampleResidual(frames, g / 10.0, tab, w, binScale);
-            if (r < bestR) bestR = r, gamma = g / 10.0;
+        const double probe = std::min(sampleResidual(frames, 1.5, tab, w, binScale),
+                                      sampleResidual(frames, 2.2, tab, w, binScale));
+        if (probe < 0.75 * r1) {
+            double bestR = r1;
+            for (int g = 11; g <= 30; ++g) {
+                const double r = sampleResidual(frames, g / 10.0, tab, w, binScale);
+                if (r < bestR) bestR = r, gamma = g / 10.0;
+            }
+            if (!(bestR < 0.5 * r1)) gamma = 1.0;
         }
-        if (!(bestR < 0.5 * r1)) gamma = 1.0;
     }
     const kernels::GammaPhaseCorrection corr(gamma);
     kernels::forRows(size.height, [&](int r0, int r1) {
