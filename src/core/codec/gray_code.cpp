@@ -15,11 +15,6 @@ int grayCodeBits(int n) {
     return bits;
 }
 
-unsigned grayDecode(unsigned g) {
-    for (unsigned shift = 1; shift < 32; shift <<= 1) g ^= g >> shift;
-    return g;
-}
-
 namespace {
 // Bit plane `bit` of gray(i) for i = 0..length-1, as a length x 1 column of 0/255.
 cv::Mat grayPlane(int length, int bit) {

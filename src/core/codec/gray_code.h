@@ -7,6 +7,7 @@
 #pragma once
 
 #include "core/codec/codec.h"
+#include "core/codec/phase_kernels.h"
 
 namespace sl {
 
@@ -32,7 +33,7 @@ public:
 
 // Number of bits needed to index `n` positions: ceil(log2 n).
 int grayCodeBits(int n);
-inline unsigned grayEncode(unsigned x) { return x ^ (x >> 1); }
-unsigned grayDecode(unsigned g);
+using kernels::grayDecode;
+using kernels::grayEncode;
 
 }  // namespace sl

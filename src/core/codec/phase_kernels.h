@@ -6,6 +6,7 @@
 // cv::parallel_for_ and never stream a full float image more than once.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -27,23 +28,17 @@ constexpr float kTwoPi = 6.28318530717959f;
 // atan2(y, x) mapped to [0, 2π), branch-free. Maximum error 2.2e-6 rad measured, below 2e-5 (in
 // tests/codecs/test_phase_kernels.cpp against std::atan2 over the full circle).
 inline float atan2p(float y, float x) {
-    const float ax = x < 0 ? -x : x;
-    const float ay = y < 0 ? -y : y;
-    const float mn = ax < ay ? ax : ay;
-    const float mx = ax < ay ? ay : ax;
-    const float z = mn / (mx + 1e-30f);
-    const float z2 = z * z;
+    const float ax = std::fabs(x), ay = std::fabs(y);
+    const float mx = ax > ay ? ax : ay;
+    const float mn = ax > ay ? ay : ax;
+    const float t = mn / (mx + 1e-30f);
+    const float s = t * t;
     // Minimax polynomial for atan on [0, 1].
-    float p = -0.0117212f;
-    p = p * z2 + 0.05265332f;
-    p = p * z2 - 0.11643287f;
-    p = p * z2 + 0.19354346f;
-    p = p * z2 - 0.33262347f;
-    p = p * z2 + 0.99997726f;
-    float r = p * z;
+    float r = ((((-0.0117212f * s + 0.05265332f) * s - 0.11643287f) * s + 0.19354346f) * s -
+               0.33262347f) * s * t + 0.99997726f * t;
     r = ay > ax ? 1.57079632679f - r : r;
-    r = x < 0 ? kPi - r : r;
-    r = y < 0 ? kTwoPi - r : r;
+    r = x < 0.f ? kPi - r : r;
+    r = y < 0.f ? kTwoPi - r : r;
     return r >= kTwoPi ? r - kTwoPi : r;
 }
 

@@ -9,36 +9,22 @@
 #include <opencv2/core.hpp>
 
 #include "core/codec/codec.h"
+#include "core/codec/phase_kernels.h"
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define SL_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define SL_SIMD_CLONES
-#endif
+// Row kernels: AVX2 and baseline x86-64 clones picked at run time (see phase_kernels.h).
+#define SL_SIMD_CLONES SL_KERNEL_CLONES
 
 namespace sl::pstools {
 
-constexpr float kPi = 3.14159265358979f;
-constexpr float kTwoPi = 6.28318530717959f;
+using kernels::kPi;
+using kernels::kTwoPi;
 
 // Spec §1.2: v(i) = trunc8(255 * 0.5 * (1 + cos(2*pi*i/period - phi0))), i = 0..L-1, computed
 // in single precision, returned as an L x 1 CV_8U column (transpose for horizontal patterns).
 cv::Mat phaseVector(int length, float phi0, float period);
 
-// atan2(y, x) mapped to [0, 2*pi). Minimax polynomial; max abs error < 2e-5 rad (tested).
-inline float atan2p(float y, float x) {
-    const float ax = std::fabs(x), ay = std::fabs(y);
-    const float mx = ax > ay ? ax : ay;
-    const float mn = ax > ay ? ay : ax;
-    const float t = mn / (mx + 1e-30f);
-    const float s = t * t;
-    float r = ((((-0.0117212f * s + 0.05265332f) * s - 0.11643287f) * s + 0.19354346f) * s -
-               0.33262347f) * s * t + 0.99997726f * t;
-    r = ay > ax ? 1.57079632679f - r : r;
-    r = x < 0.f ? kPi - r : r;
-    r = y < 0.f ? kTwoPi - r : r;
-    return r >= kTwoPi ? r - kTwoPi : r;
-}
+// atan2(y, x) mapped to [0, 2*pi), max abs error < 2e-5 rad (the shared kernel).
+using kernels::atan2p;
 
 // A cheaper atan2 mapped to [0, 2*pi) for cue phases that only select a period: max abs error
 // < 5e-3 rad (tested), i.e. < 0.08 rad after multiplication by 16 periods.
