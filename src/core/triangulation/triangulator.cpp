@@ -190,7 +190,15 @@ struct Triangulator::Impl {
     }
 
     void correctRow(int y, const DecodedMaps& maps, float* out) const;
-    void correctUpRow(int y, const float* up, float* out) const;
+    // Compacted valid pixels of one row; allocated once per parallel chunk, reused per row.
+    struct RowScratch {
+        std::vector<float> dx, dy, u, z;
+        std::vector<int> idx;
+        void clear() {
+            dx.clear(), dy.clear(), u.clear(), z.clear(), idx.clear();
+        }
+    };
+    void correctUpRow(int y, const float* up, float* out, RowScratch& scratch) const;
     ProjectorModel model;
 };
 
@@ -249,16 +257,12 @@ PointCloud Triangulator::triangulate(const DecodedMaps& maps) const {
     return out;
 }
 
-void Triangulator::Impl::correctUpRow(int y, const float* up, float* out) const {
+void Triangulator::Impl::correctUpRow(int y, const float* up, float* out,
+                                      RowScratch& scratch) const {
     const cv::Vec2f* ray = rays.ptr<cv::Vec2f>(y);
     const int w = rays.cols;
-    std::vector<float> dx, dy, u, z;
-    std::vector<int> idx;
-    dx.reserve(w);
-    dy.reserve(w);
-    u.reserve(w);
-    z.reserve(w);
-    idx.reserve(w);
+    scratch.clear();
+    auto& [dx, dy, u, z, idx] = scratch;
     for (int x = 0; x < w; ++x)
         if (std::isfinite(out[3 * x + 2])) {
             idx.push_back(x);
@@ -354,6 +358,7 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
     out.shading = maps.shading.empty() ? cv::Mat(size, CV_8U, cv::Scalar(255)) : maps.shading;
     const bool correct = m.opt.correctProjectorDistortion && m.projectorDistorted;
     cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& r) {
+        Impl::RowScratch scratch;
         for (int y = r.start; y < r.end; ++y) {
             const float* rays = m.rays.ptr<float>(y);
             const uchar* mask = maps.mask.ptr<uchar>(y);
@@ -371,7 +376,7 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
                 planeRow(rays, maps.vp.ptr<float>(y), mask, size.width, m.planeV, m.opt.minDepth,
                          m.opt.maxDepth, o);
             if (correct && hasU && !hasV)
-                m.correctUpRow(y, maps.up.ptr<float>(y), o);
+                m.correctUpRow(y, maps.up.ptr<float>(y), o, scratch);
             else if (correct)
                 m.correctRow(y, maps, o);
         }
