@@ -1,8 +1,9 @@
 #include "core/codec/phase_shift_3_unwrap.h"
 
+#include <algorithm>
 #include <cmath>
-
-#include <opencv2/imgproc.hpp>
+#include <cstdint>
+#include <vector>
 
 #include "core/codec/phase_chain.h"
 #include "core/error.h"
@@ -20,6 +21,86 @@ void PhaseShift3UnwrapDecoder::setReference(cv::Point pixel, double coordinate, 
 namespace {
 // Phases are handled in cycles (φ/2π) so wrapping is a plain rounding.
 inline float wrapHalf(float d) { return d - kernels::roundNearest(d); }
+
+// A mixed pixel on a depth edge sits halfway between the two phases; π/4 per step keeps the
+// fill from crossing an edge in two half steps (smooth surfaces change far less per pixel).
+constexpr float kMaxStep = 0.125f;  // π/4 in cycles
+constexpr int kBlock = 16;          // seed search block (px)
+// Fill state per pixel: 0..3 = quality level of a pixel still to unwrap, then:
+constexpr uchar kMasked = 4, kDone = 5, kDeferred = 6;
+
+// Per-thread work buffers, kept between calls: first-touching tens of MB of fresh memory per
+// sequence would cost more than the unwrapping itself.
+struct Scratch {
+    std::vector<float> phase, qual;
+    std::vector<uchar> state;
+    std::vector<int32_t> stack;
+    std::vector<int32_t> deferred[4];
+};
+Scratch& scratch() {
+    thread_local Scratch s;
+    return s;
+}
+
+// Row kernels, compiled for AVX2 + FMA and for baseline x86-64 (picked once at run time).
+// Quality of one inner row: q = largest wrapped difference to a valid 4-neighbour (0.5 when
+// none is valid or the pixel is masked). Branch-free.
+inline __attribute__((always_inline)) void qualityRowBody(const float* __restrict ph, const float* __restrict up,
+                                                          const float* __restrict dn, const uchar* __restrict v,
+                                                          const uchar* __restrict vu, const uchar* __restrict vd,
+                                                          int w, float* __restrict q) {
+    for (int x = 1; x < w - 1; ++x) {
+        const float p = ph[x];
+        const float el = std::fabs(wrapHalf(p - ph[x - 1])), er = std::fabs(wrapHalf(p - ph[x + 1]));
+        const float eu = std::fabs(wrapHalf(p - up[x])), ed = std::fabs(wrapHalf(p - dn[x]));
+        const float dl = v[x - 1] ? el : -1.f, dr = v[x + 1] ? er : -1.f;
+        const float du = vu[x] ? eu : -1.f, dd = vd[x] ? ed : -1.f;
+        const float m1 = dl > dr ? dl : dr, m2 = du > dd ? du : dd;
+        const float worst = m1 > m2 ? m1 : m2;
+        const float qq = worst < 0.f ? 0.5f : worst;
+        q[x] = v[x] ? qq : 0.5f;
+    }
+}
+// State of one row: the pixel's quality level (q above none, one, two or all three
+// thresholds) or kMasked.
+inline __attribute__((always_inline)) void levelRowBody(const float* __restrict q, const uchar* __restrict v,
+                                                        int w, float t0, float t1, float t2,
+                                                        uchar* __restrict st) {
+    for (int x = 0; x < w; ++x) {
+        const float qq = q[x];
+        const int l = (qq > t0) + (qq > t1) + (qq > t2);
+        st[x] = v[x] ? static_cast<uchar>(l) : kMasked;
+    }
+}
+#define SL_QROW_ARGS                                                                              \
+    const float *__restrict ph, const float *__restrict up, const float *__restrict dn,          \
+        const uchar *__restrict v, const uchar *__restrict vu, const uchar *__restrict vd, int w, \
+        float *__restrict q
+#define SL_QROW_CALL ph, up, dn, v, vu, vd, w, q
+#define SL_LROW_ARGS \
+    const float *__restrict q, const uchar *__restrict v, int w, float t0, float t1, float t2, uchar *__restrict st
+#define SL_LROW_CALL q, v, w, t0, t1, t2, st
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=fast")
+__attribute__((target("avx2,fma"))) void qualityRowAvx2(SL_QROW_ARGS) { qualityRowBody(SL_QROW_CALL); }
+__attribute__((target("avx2,fma"))) void levelRowAvx2(SL_LROW_ARGS) { levelRowBody(SL_LROW_CALL); }
+#pragma GCC pop_options
+void qualityRowBase(SL_QROW_ARGS) { qualityRowBody(SL_QROW_CALL); }
+void levelRowBase(SL_LROW_ARGS) { levelRowBody(SL_LROW_CALL); }
+bool haveAvx2() {
+    static const bool yes = [] {
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    }();
+    return yes;
+}
+void qualityRow(SL_QROW_ARGS) { haveAvx2() ? qualityRowAvx2(SL_QROW_CALL) : qualityRowBase(SL_QROW_CALL); }
+void levelRow(SL_LROW_ARGS) { haveAvx2() ? levelRowAvx2(SL_LROW_CALL) : levelRowBase(SL_LROW_CALL); }
+#else
+void qualityRow(SL_QROW_ARGS) { qualityRowBody(SL_QROW_CALL); }
+void levelRow(SL_LROW_ARGS) { levelRowBody(SL_LROW_CALL); }
+#endif
 }  // namespace
 
 AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
@@ -30,10 +111,8 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     // Wrapped phase, shading and modulation mask from the shared kernel (one period = one
     // "absolute" group here; the coordinate is φ·p/2π).
     AxisMaps m = decodePhaseChain(frames, {{0, kernels::StepWeights::uniform(3), period}}, a, o);
-    const int w = m.coord.cols, h = m.coord.rows, P = w * h;
-    cv::Mat phase;
-    m.coord.convertTo(phase, CV_32F, 1.0 / period);  // cycles in [0, 1)
-    const float* ph = phase.ptr<float>();
+    const int w = m.coord.cols, h = m.coord.rows;
+    const long P = static_cast<long>(w) * h;
     // The outermost pixel ring is dropped, so every valid pixel has four in-image neighbours
     // and the fill needs no bounds checks.
     m.mask.row(0).setTo(0);
@@ -41,39 +120,70 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     m.mask.col(0).setTo(0);
     m.mask.col(w - 1).setTo(0);
     const uchar* valid = m.mask.ptr<uchar>();
+    float* coord = m.coord.ptr<float>();  // continuous (freshly allocated)
 
-    // Quality: largest wrapped difference to a valid 4-neighbour (cycles, lower is better).
-    cv::Mat quality(h, w, CV_32F, cv::Scalar(0.5));
-    kernels::forRows(h, [&](int r0, int r1) {
-        for (int y = r0; y < r1; ++y) {
-            float* q = quality.ptr<float>(y);
-            for (int x = 0; x < w; ++x) {
-                const int i = y * w + x;
-                if (!valid[i]) continue;
-                float worst = -1;
-                auto look = [&](int j) {
-                    if (valid[j]) worst = std::max(worst, std::abs(wrapHalf(ph[i] - ph[j])));
-                };
-                if (x > 0) look(i - 1);
-                if (x + 1 < w) look(i + 1);
-                if (y > 0) look(i - w);
-                if (y + 1 < h) look(i + w);
-                q[x] = worst < 0 ? 0.5f : worst;
+    Scratch& sc = scratch();
+    sc.phase.resize(P);
+    sc.qual.resize(P);
+    sc.state.resize(P);
+    float *ph = sc.phase.data(), *qual = sc.qual.data();
+    uchar* st = sc.state.data();
+    // Wrapped phase in cycles [0, 1).
+    const float toCycles = static_cast<float>(1.0 / period);
+    for (long i = 0; i < P; ++i) ph[i] = coord[i] * toCycles;
+
+    // Quality (cycles, lower is better); 0.5 on the ring and at masked pixels.
+    std::fill(qual, qual + w, 0.5f);
+    std::fill(qual + P - w, qual + P, 0.5f);
+    for (int y = 1; y < h - 1; ++y) {
+        const long r = static_cast<long>(y) * w;
+        qualityRow(ph + r, ph + r - w, ph + r + w, valid + r, valid + r - w, valid + r + w, w, qual + r);
+        qual[r] = qual[r + w - 1] = 0.5f;
+    }
+    // Levels at mean, +1σ, +2σ of the valid pixels' quality (statistics from every 4th row).
+    double s1 = 0, s2 = 0;
+    long cnt = 0;
+    for (int y = 1; y < h - 1; y += 4) {
+        const long r = static_cast<long>(y) * w;
+        for (int x = 1; x < w - 1; ++x)
+            if (valid[r + x]) s1 += qual[r + x], s2 += double(qual[r + x]) * qual[r + x], ++cnt;
+    }
+    const double mean = cnt ? s1 / cnt : 0.0, sd = cnt ? std::sqrt(std::max(0.0, s2 / cnt - mean * mean)) : 0.0;
+    for (int y = 0; y < h; ++y) {
+        const long r = static_cast<long>(y) * w;
+        levelRow(qual + r, valid + r, w, float(mean), float(mean + sd), float(mean + 2 * sd), st + r);
+    }
+
+    // Seed: the best-quality valid pixel of the 16x16 block with the best mean quality (masked
+    // pixels count as the worst quality, so the block lies inside a good region).
+    long seed = -1;
+    {
+        const int bw = (w + kBlock - 1) / kBlock;
+        std::vector<float> colSum(w), blockMean;
+        float bestMean = 1e9f;
+        int bestBx = -1, bestBy = -1;
+        for (int by = 0; by * kBlock < h; ++by) {
+            const int y0 = by * kBlock, y1 = std::min(h, y0 + kBlock);
+            std::fill(colSum.begin(), colSum.end(), 0.f);
+            for (int y = y0; y < y1; ++y) {
+                const float* q = qual + static_cast<long>(y) * w;
+                for (int x = 0; x < w; ++x) colSum[x] += q[x];
+            }
+            for (int bx = 0; bx < bw; ++bx) {
+                const int x0 = bx * kBlock, x1 = std::min(w, x0 + kBlock);
+                float s = 0;
+                for (int x = x0; x < x1; ++x) s += colSum[x];
+                s /= float((x1 - x0) * (y1 - y0));
+                if (s < bestMean) bestMean = s, bestBx = bx, bestBy = by;
             }
         }
-    });
-    cv::Scalar mean, sd;
-    cv::meanStdDev(quality, mean, sd, m.mask);
-    const float levels[4] = {float(mean[0]), float(mean[0] + sd[0]), float(mean[0] + 2 * sd[0]), 0.5f};
-    auto levelOf = [&](float q) { return q <= levels[0] ? 0 : q <= levels[1] ? 1 : q <= levels[2] ? 2 : 3; };
-
-    // Seed: best smoothed quality among valid pixels.
-    cv::Mat smooth;
-    cv::blur(quality, smooth, cv::Size(15, 15));
-    smooth.setTo(cv::Scalar(1e9), m.mask == 0);
-    cv::Point seed;
-    double best;
-    cv::minMaxLoc(smooth, &best, nullptr, &seed);
+        float bestQ = 1e9f;
+        for (int y = bestBy * kBlock; bestBy >= 0 && y < std::min(h, (bestBy + 1) * kBlock); ++y)
+            for (int x = bestBx * kBlock; x < std::min(w, (bestBx + 1) * kBlock); ++x) {
+                const long i = static_cast<long>(y) * w + x;
+                if (valid[i] && qual[i] < bestQ) bestQ = qual[i], seed = i;
+            }
+    }
     const auto& ref = ref_[a.vertical ? 1 : 0];
     // With a reference, the fill starts there, so its whole region is absolute.
     // A masked reference pixel is replaced by the nearest valid one within 5 px (the period
@@ -84,64 +194,63 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         for (int dy = -5; dy <= 5; ++dy)
             for (int dx = -5; dx <= 5; ++dx) {
                 const cv::Point q = ref->pixel + cv::Point(dx, dy);
-                if (!q.inside(cv::Rect(0, 0, w, h)) || !valid[q.y * w + q.x]) continue;
+                if (!q.inside(cv::Rect(0, 0, w, h)) || !valid[static_cast<long>(q.y) * w + q.x]) continue;
                 if (dx * dx + dy * dy < bestD) bestD = dx * dx + dy * dy, refSeed = q;
             }
-        if (refSeed.x >= 0) seed = refSeed, best = 0;
+        if (refSeed.x >= 0) seed = static_cast<long>(refSeed.y) * w + refSeed.x;
     }
-    cv::Mat unwrapped(h, w, CV_32F, cv::Scalar(0));
-    cv::Mat state(h, w, CV_8U, cv::Scalar(0));  // 0 new, 1 unwrapped, 2 deferred
-    float* U = unwrapped.ptr<float>();
-    uchar* st = state.ptr<uchar>();
-    const float* qp = quality.ptr<float>();
-    // A mixed pixel on a depth edge sits halfway between the two phases; π/4 per step keeps the
-    // fill from crossing an edge in two half steps (smooth surfaces change far less per pixel).
-    const float maxStep = 0.125f;  // π/4 in cycles
-    if (best < 1e8) {
-        std::vector<int> queue;
-        queue.reserve(P);
-        std::vector<std::pair<int, int>> deferred[4];
-        const int s = seed.y * w + seed.x;
+
+    // Multilevel fill: level by level, every pixel reachable from the unwrapped region through
+    // pixels of this or a better level is unwrapped from the neighbour that reached it first;
+    // a worse pixel gets its value from that neighbour too but waits in its level's list.
+    // Within a level the order is free: a last-in-first-out stack with the horizontal
+    // neighbours pushed last walks the image row by row (serpentine), so memory is read almost
+    // sequentially. The unwrapped phase (cycles) is written over `coord`.
+    float* U = coord;
+    if (seed >= 0) {
+        std::vector<int32_t>& stack = sc.stack;
+        stack.clear();
+        for (auto& d : sc.deferred) d.clear();
+        const int32_t s = static_cast<int32_t>(seed);
         U[s] = ph[s];
-        st[s] = 1;
-        queue.push_back(s);
+        st[s] = kDone;
+        stack.push_back(s);
+        const int32_t stride = w;
         for (int level = 0; level < 4; ++level) {
-            for (const auto& [j, from] : deferred[level]) {
-                if (st[j] != 2) continue;
-                U[j] = U[from] + wrapHalf(ph[j] - ph[from]);
-                st[j] = 1;
-                queue.push_back(j);
+            for (const int32_t j : sc.deferred[level]) {
+                st[j] = kDone;
+                stack.push_back(j);
             }
-            deferred[level].clear();
-            for (size_t head = 0; head < queue.size(); ++head) {
-                const int i = queue[head];
-                auto visit = [&](int j) {
-                    if (!valid[j] || st[j]) return;
-                    const float d = wrapHalf(ph[j] - ph[i]);
-                    if (std::abs(d) > maxStep) return;
-                    const int l = levelOf(qp[j]);
-                    if (l <= level) {
-                        U[j] = U[i] + d;
-                        st[j] = 1;
-                        queue.push_back(j);
+            while (!stack.empty()) {
+                const int32_t i = stack.back();
+                stack.pop_back();
+                const float ui = U[i], pi = ph[i];
+                auto visit = [&](int32_t j) {
+                    const uchar c = st[j];
+                    if (c > 3) return;
+                    const float d = wrapHalf(ph[j] - pi);
+                    if (std::fabs(d) > kMaxStep) return;
+                    U[j] = ui + d;
+                    if (c <= level) {
+                        st[j] = kDone;
+                        stack.push_back(j);
                     } else {
-                        st[j] = 2;
-                        deferred[l].emplace_back(j, i);
+                        st[j] = kDeferred;
+                        sc.deferred[c].push_back(j);
                     }
                 };
+                visit(i - stride);
+                visit(i + stride);
                 visit(i - 1);
                 visit(i + 1);
-                visit(i - w);
-                visit(i + w);
             }
-            queue.clear();
         }
     }
-    // Period offset k: coordinate = (U/2π + k)·p.
+    // Period offset k: coordinate = (U + k)·p.
     // hist[b]: pixels whose unwrapped cycle count floors to b; offset k puts b + k in [0, 4).
     long hist[128] = {0};
-    for (int i = 0; i < P; ++i) {
-        if (st[i] != 1) continue;
+    for (long i = 0; i < P; ++i) {
+        if (st[i] != kDone) continue;
         const int b = static_cast<int>(std::floor(U[i])) + 64;
         if (b >= 0 && b < 128) ++hist[b];
     }
@@ -158,18 +267,18 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         if (counts[i] > bestCount) bestCount = counts[i], bestK = i + kMin;
     if (ref) {
         const cv::Point p = refSeed;
-        if (p.x < 0 || st[p.y * w + p.x] != 1)
+        if (p.x < 0 || st[static_cast<long>(p.y) * w + p.x] != kDone)
             throw CodecError("PhaseShift3Unwrap: the reference pixel (" + std::to_string(ref->pixel.x) + ", " +
                              std::to_string(ref->pixel.y) + ") has no valid pixel within 5 px");
-        const double f = U[p.y * w + p.x];
+        const double f = U[static_cast<long>(p.y) * w + p.x];
         bestK = static_cast<int>(std::lround(ref->coordinate / period - f));
     }
-    for (int i = 0; i < P; ++i) {
-        if (st[i] == 1) {
-            m.coord.ptr<float>()[i] = static_cast<float>((U[i] + bestK) * period);
-        } else {
-            m.mask.ptr<uchar>()[i] = 0;
-        }
+    const float k = static_cast<float>(bestK), pf = static_cast<float>(period);
+    uchar* mask = m.mask.ptr<uchar>();
+    for (long i = 0; i < P; ++i) {
+        const bool done = st[i] == kDone;
+        coord[i] = (U[i] + k) * pf;
+        mask[i] = done ? mask[i] : 0;
     }
     return m;
 }
