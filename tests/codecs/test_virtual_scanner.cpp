@@ -35,7 +35,7 @@ const std::map<std::string, Bound>& bounds() {
         {"PhaseShift3", {7.2, 0.95}},         {"PhaseShift3FastWrap", {9.0, 0.95}},
         {"PhaseShift3Unwrap", {1.5, 0.95}},   {"PhaseShift4", {8.3, 0.95}},
         {"PhaseShiftDescatter", {3.8, 0.7}},  {"PhaseShiftHeterodyne", {0.08, 0.95}},
-        {"PhaseShiftMicro", {0.52, 0.95}},    {"PhaseShiftModulated", {0.34, 0.95}},
+        {"PhaseShiftMicro", {0.52, 0.95}},    {"PhaseShiftModulated", {0.22, 0.95}},
         {"PhaseShiftN", {0.115, 0.95}},       {"PhaseShiftNStep", {0.15, 0.95}},
     };
     return b;

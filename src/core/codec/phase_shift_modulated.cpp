@@ -4,62 +4,243 @@
 #include <cmath>
 #include <vector>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include "core/codec/axis_codec.h"
-#include "core/codec/phase_chain.h"
+#include "core/codec/phase_kernels.h"
 #include "core/error.h"
 
 namespace sl {
 
 namespace {
 constexpr int kPeriodsX = 24, kPeriodsY = 16;
+constexpr float kHalfSqrt3 = 0.8660254037844386f;
+
 int countFor(const CodecParams& p) {
     codecAxes(p);  // validates
     return 9 + (hasHorizontal(p.dir) ? 3 : 0) + (hasVertical(p.dir) ? 3 : 0);
 }
 
-// Projector response self-calibration. The carrier demodulation D_j = |F1| removes the ambient
-// term, so D_j is proportional to the column carrier seen through the projector response R:
-// D_j ∝ R(½ + ½cos(θ − 2πj/3)). For a linear projector its 3-step modulation depth
-// (amplitude / mean) is exactly 1 at every pixel, whatever the scene; a power-law response
-// R(v) = v^γ raises it (mean depth 1.38 at γ = 2.2). The mean depth over the image therefore
-// measures γ, and the 3-step phase error of a full-contrast sinusoid seen through v^γ (up to
-// ±0.28 rad at γ = 2.2, i.e. ±4.5 % of the axis on the one-period cue) is then a known function
-// of the phase that is inverted for the cue and the fine phase alike.
-// Carrier removal for one axis: D_j = |F1| over the three frames that share carrier j.
-inline void carrierFree(const uchar* const* I, int axis, int n, float* const* D) {
-    for (int j = 0; j < 3; ++j) {
-        const uchar *a, *b, *c;
-        if (axis == 0) a = I[3 * j], b = I[3 * j + 1], c = I[3 * j + 2];
-        else a = I[j], b = I[3 + j], c = I[6 + j];
-        float* d = D[j];
-        for (int i = 0; i < n; ++i) {
-            const float re = a[i] - 0.5f * (float(b[i]) + float(c[i]));
-            const float im = 0.8660254f * (float(b[i]) - float(c[i]));
-            d[i] = std::sqrt(re * re + im * im);
-        }
+// Per-pixel estimator. The nine frames are I_xy = a + b·Lx·My (x: column carrier shift, y: row
+// carrier shift). For the column phase θ two independent statistics exist (they use disjoint
+// 2-D DFT bins of the 3×3 frame grid):
+//  * D_x = |Σ_y I_xy e^{−2πiy/3}| = ¾b·Lx (the original's carrier removal; bins (·, ±1));
+//    noise variance 3σ²/2, amplitude of its θ sinusoid B_D = 3b/8;
+//  * S_x = Σ_y I_xy = 3a + (3/2)b·Lx (bins (·, 0)); noise variance 3σ², amplitude 3b/4.
+// The maximum-likelihood combination of two independent 3-step estimates of one phase weights
+// each one's (S, C) sums by amplitude / noise variance: (3/8)/(3/2) = (3/4)/3 = 1/4 for both, so
+// the phase is taken from E_x = S_x + D_x. That triples the Fisher information on θ compared
+// with the D route alone (27b²/64σ² against 9b²/64σ²), i.e. √3 less phase noise. A power-law
+// projector response keeps the product form (I_xy = a + b·Lx^γ·My^γ), so S_x and D_x are both
+// affine in Lx^γ and the known 3-step error of ½ + ½cos seen through v^γ still applies.
+// Shading and mask follow the spec: B_D (sat8(|F1|·2/3) of the DFT over D), mask B_D > 20.
+//
+// Pass 1 of a row: g = the nine frames grouped by the shift of the decoded axis' carrier (g[3j+m]:
+// carrier shift j, other carrier m), cue = the axis' three cue frames. Writes the fine phase,
+// B_D and its sat8 shading, the mean of D (for the projector-response estimate), the cue
+// phase, and 1 where any of the twelve samples is clipped. Pixels from i0 on.
+#define SL_MOD_PASS1_ARGS                                                                  \
+    const uchar *const *g, const uchar *const *cue, int i0, int n, float *__restrict phase, \
+        float *__restrict amp, float *__restrict dmean, float *__restrict cphase,          \
+        uchar *__restrict clip, uchar *__restrict shade
+#define SL_MOD_PASS1_CALL g, cue, i0, n, phase, amp, dmean, cphase, clip, shade
+
+inline __attribute__((always_inline)) void modulatedPass1Body(SL_MOD_PASS1_ARGS) {
+    const uchar *__restrict g0 = g[0], *__restrict g1 = g[1], *__restrict g2 = g[2];
+    const uchar *__restrict g3 = g[3], *__restrict g4 = g[4], *__restrict g5 = g[5];
+    const uchar *__restrict g6 = g[6], *__restrict g7 = g[7], *__restrict g8 = g[8];
+    const uchar *__restrict c0 = cue[0], *__restrict c1 = cue[1], *__restrict c2 = cue[2];
+    for (int i = i0; i < n; ++i) {
+        const float a0 = g0[i], b0 = g1[i], e0 = g2[i];
+        const float a1 = g3[i], b1 = g4[i], e1 = g5[i];
+        const float a2 = g6[i], b2 = g7[i], e2 = g8[i];
+        const float r0 = a0 - 0.5f * (b0 + e0), q0 = kHalfSqrt3 * (b0 - e0);
+        const float r1 = a1 - 0.5f * (b1 + e1), q1 = kHalfSqrt3 * (b1 - e1);
+        const float r2 = a2 - 0.5f * (b2 + e2), q2 = kHalfSqrt3 * (b2 - e2);
+        const float D0 = std::sqrt(r0 * r0 + q0 * q0);
+        const float D1 = std::sqrt(r1 * r1 + q1 * q1);
+        const float D2 = std::sqrt(r2 * r2 + q2 * q2);
+        const float E0 = D0 + a0 + b0 + e0, E1 = D1 + a1 + b1 + e1, E2 = D2 + a2 + b2 + e2;
+        const float cD = D0 - 0.5f * (D1 + D2), sD = kHalfSqrt3 * (D1 - D2);
+        const float B = (2.0f / 3.0f) * std::sqrt(cD * cD + sD * sD);
+        amp[i] = B;
+        shade[i] = static_cast<uchar>(B > 254.5f ? 255.0f : B + 0.5f);
+        dmean[i] = (D0 + D1 + D2) * (1.0f / 3.0f);
+        phase[i] = kernels::atan2p(kHalfSqrt3 * (E1 - E2), E0 - 0.5f * (E1 + E2));
+        const float k0 = c0[i], k1 = c1[i], k2 = c2[i];
+        cphase[i] = kernels::atan2p(kHalfSqrt3 * (k1 - k2), k0 - 0.5f * (k1 + k2));
+        const float m = std::max(std::max(std::max(std::max(a0, b0), std::max(e0, a1)),
+                                          std::max(std::max(b1, e1), std::max(a2, b2))),
+                                 std::max(std::max(e2, k0), std::max(k1, k2)));
+        clip[i] = m >= 255.0f ? 1 : 0;
     }
 }
 
-// Mean 3-step modulation depth of D over well-lit, unclipped pixels of every 4th row.
-double estimateGamma(const FrameSequence& frames, int axis) {
+// Pass 2: temporal unwrapping of the fine phase (`periods` periods over the axis of `length`
+// px) against the cue phase with the consistency test (the cue must lie within a quarter
+// period of the unwrapped value), the screen-edge test, B_D > 20 and no clipped sample.
+#define SL_MOD_PASS2_ARGS                                                                     \
+    const float *__restrict phase, const float *__restrict cphase, const float *__restrict amp, \
+        const uchar *__restrict clip, int n, float periods, float length,                     \
+        float *__restrict coord, uchar *__restrict mask
+#define SL_MOD_PASS2_CALL phase, cphase, amp, clip, n, periods, length, coord, mask
+
+inline __attribute__((always_inline)) void modulatedPass2Body(SL_MOD_PASS2_ARGS) {
+    const float inv2pi = 1.0f / kernels::kTwoPi, period = length / periods, maxK = periods - 1;
+    const float edge = length - 0.5f;
+    for (int i = 0; i < n; ++i) {
+        const float f = phase[i] * inv2pi;
+        const float kr = cphase[i] * inv2pi * periods - f;
+        const float k = kernels::roundNearest(kr);
+        const float d = kr - k;
+        const float c = (f + k) * period;
+        coord[i] = c;
+        const bool ok = (d < 0.25f) & (d > -0.25f) & (k >= 0.0f) & (k <= maxK) & (c < edge) &
+                        (amp[i] > 20.0f) & (clip[i] == 0);
+        mask[i] = ok ? mask[i] : 0;
+    }
+}
+
+// Both passes are compiled for AVX2 + FMA and for baseline x86-64 and chosen once at run time.
+// Pass 1 is written with AVX2 intrinsics: its five square roots and two divisions per pixel
+// limit an auto-vectorised loop, so they use the hardware approximations refined by one Newton
+// step (relative error ~1e-7, far below the frames' noise).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=fast")
+__attribute__((target("avx2,fma"), always_inline)) inline __m256 load8(const uchar* p) {
+    return _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
+}
+// √x for x ≥ 0 (0 for x = 0).
+__attribute__((target("avx2,fma"), always_inline)) inline __m256 sqrt8(__m256 x) {
+    const __m256 nz = _mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_GT_OQ);
+    __m256 r = _mm256_and_ps(_mm256_rsqrt_ps(x), nz);
+    const __m256 xr = _mm256_mul_ps(x, r);
+    // r' = r·(1.5 − 0.5·x·r²); √x = x·r'
+    return _mm256_mul_ps(xr, _mm256_fnmadd_ps(_mm256_mul_ps(_mm256_set1_ps(0.5f), xr), r, _mm256_set1_ps(1.5f)));
+}
+// atan2(y, x) in [0, 2π), the polynomial of kernels::atan2p.
+__attribute__((target("avx2,fma"), always_inline)) inline __m256 atan2p8(__m256 y, __m256 x) {
+    const __m256 sign = _mm256_set1_ps(-0.0f);
+    const __m256 ax = _mm256_andnot_ps(sign, x), ay = _mm256_andnot_ps(sign, y);
+    const __m256 mx = _mm256_max_ps(ax, ay), mn = _mm256_min_ps(ax, ay);
+    const __m256 d = _mm256_add_ps(mx, _mm256_set1_ps(1e-30f));
+    __m256 rc = _mm256_rcp_ps(d);
+    rc = _mm256_mul_ps(rc, _mm256_fnmadd_ps(d, rc, _mm256_set1_ps(2.0f)));
+    const __m256 t = _mm256_mul_ps(mn, rc);
+    const __m256 s = _mm256_mul_ps(t, t);
+    __m256 p = _mm256_fmadd_ps(_mm256_set1_ps(-0.0117212f), s, _mm256_set1_ps(0.05265332f));
+    p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(-0.11643287f));
+    p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(0.19354346f));
+    p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(-0.33262347f));
+    __m256 r = _mm256_fmadd_ps(_mm256_mul_ps(p, s), t, _mm256_mul_ps(_mm256_set1_ps(0.99997726f), t));
+    r = _mm256_blendv_ps(r, _mm256_sub_ps(_mm256_set1_ps(1.57079632679f), r), _mm256_cmp_ps(ay, ax, _CMP_GT_OQ));
+    r = _mm256_blendv_ps(r, _mm256_sub_ps(_mm256_set1_ps(kernels::kPi), r), _mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_LT_OQ));
+    r = _mm256_blendv_ps(r, _mm256_sub_ps(_mm256_set1_ps(kernels::kTwoPi), r), _mm256_cmp_ps(y, _mm256_setzero_ps(), _CMP_LT_OQ));
+    const __m256 twoPi = _mm256_set1_ps(kernels::kTwoPi);
+    return _mm256_blendv_ps(r, _mm256_sub_ps(r, twoPi), _mm256_cmp_ps(r, twoPi, _CMP_GE_OQ));
+}
+__attribute__((target("avx2,fma"))) void modulatedPass1Avx2(SL_MOD_PASS1_ARGS) {
+    const __m256 half = _mm256_set1_ps(0.5f), hs3 = _mm256_set1_ps(kHalfSqrt3);
+    const __m256 twoThirds = _mm256_set1_ps(2.0f / 3.0f), third = _mm256_set1_ps(1.0f / 3.0f);
+    int i = i0;
+    for (; i + 8 <= n; i += 8) {
+        __m256 D[3], E[3];
+        __m128i mx = _mm_setzero_si128();
+        for (int j = 0; j < 3; ++j) {
+            const uchar *pa = g[3 * j] + i, *pb = g[3 * j + 1] + i, *pe = g[3 * j + 2] + i;
+            mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(pa)));
+            mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(pb)));
+            mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(pe)));
+            const __m256 a = load8(pa), b = load8(pb), e = load8(pe);
+            const __m256 be = _mm256_add_ps(b, e);
+            const __m256 r = _mm256_fnmadd_ps(half, be, a);
+            const __m256 q = _mm256_mul_ps(hs3, _mm256_sub_ps(b, e));
+            D[j] = sqrt8(_mm256_fmadd_ps(r, r, _mm256_mul_ps(q, q)));
+            E[j] = _mm256_add_ps(D[j], _mm256_add_ps(a, be));
+        }
+        const __m256 cD = _mm256_fnmadd_ps(half, _mm256_add_ps(D[1], D[2]), D[0]);
+        const __m256 sD = _mm256_mul_ps(hs3, _mm256_sub_ps(D[1], D[2]));
+        const __m256 B = _mm256_mul_ps(twoThirds, sqrt8(_mm256_fmadd_ps(cD, cD, _mm256_mul_ps(sD, sD))));
+        _mm256_storeu_ps(amp + i, B);
+        _mm256_storeu_ps(dmean + i, _mm256_mul_ps(third, _mm256_add_ps(D[0], _mm256_add_ps(D[1], D[2]))));
+        const __m256 cE = _mm256_fnmadd_ps(half, _mm256_add_ps(E[1], E[2]), E[0]);
+        const __m256 sE = _mm256_mul_ps(hs3, _mm256_sub_ps(E[1], E[2]));
+        _mm256_storeu_ps(phase + i, atan2p8(sE, cE));
+        const __m256 k0 = load8(cue[0] + i), k1 = load8(cue[1] + i), k2 = load8(cue[2] + i);
+        mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(cue[0] + i)));
+        mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(cue[1] + i)));
+        mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(cue[2] + i)));
+        const __m256 cC = _mm256_fnmadd_ps(half, _mm256_add_ps(k1, k2), k0);
+        const __m256 sC = _mm256_mul_ps(hs3, _mm256_sub_ps(k1, k2));
+        _mm256_storeu_ps(cphase + i, atan2p8(sC, cC));
+        const __m128i all = _mm_set1_epi8(static_cast<char>(0xff));
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(clip + i),
+                         _mm_and_si128(_mm_cmpeq_epi8(mx, all), _mm_set1_epi8(1)));
+        // sat8(B): round half up, saturate (B ≥ 0).
+        const __m256i bi = _mm256_cvttps_epi32(_mm256_min_ps(_mm256_add_ps(B, half), _mm256_set1_ps(255.0f)));
+        const __m128i w16 = _mm_packus_epi32(_mm256_castsi256_si128(bi), _mm256_extracti128_si256(bi, 1));
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(shade + i), _mm_packus_epi16(w16, w16));
+    }
+    if (i < n) modulatedPass1Body(g, cue, i, n, phase, amp, dmean, cphase, clip, shade);
+}
+__attribute__((target("avx2,fma"))) void modulatedPass2Avx2(SL_MOD_PASS2_ARGS) {
+    modulatedPass2Body(SL_MOD_PASS2_CALL);
+}
+#pragma GCC pop_options
+void modulatedPass1Base(SL_MOD_PASS1_ARGS) { modulatedPass1Body(SL_MOD_PASS1_CALL); }
+void modulatedPass2Base(SL_MOD_PASS2_ARGS) { modulatedPass2Body(SL_MOD_PASS2_CALL); }
+bool haveAvx2Fma() {
+    static const bool yes = [] {
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    }();
+    return yes;
+}
+void modulatedPass1(SL_MOD_PASS1_ARGS) {
+    haveAvx2Fma() ? modulatedPass1Avx2(SL_MOD_PASS1_CALL) : modulatedPass1Base(SL_MOD_PASS1_CALL);
+}
+void modulatedPass2(SL_MOD_PASS2_ARGS) {
+    haveAvx2Fma() ? modulatedPass2Avx2(SL_MOD_PASS2_CALL) : modulatedPass2Base(SL_MOD_PASS2_CALL);
+}
+#else
+void modulatedPass1(SL_MOD_PASS1_ARGS) { modulatedPass1Body(SL_MOD_PASS1_CALL); }
+void modulatedPass2(SL_MOD_PASS2_ARGS) { modulatedPass2Body(SL_MOD_PASS2_CALL); }
+#endif
+
+// Frame pointers of row y for one axis: the nine frames grouped by that axis' carrier shift.
+void groupRows(const FrameSequence& frames, int axis, int y, const uchar* g[9]) {
+    for (int j = 0; j < 3; ++j)
+        for (int m = 0; m < 3; ++m)
+            g[3 * j + m] = frames[axis == 0 ? 3 * j + m : 3 * m + j].ptr<uchar>(y);
+}
+
+// Projector response self-calibration. D_j is proportional to the carrier seen through the
+// projector response R: D_j ∝ R(½ + ½cos(θ − 2πj/3)), free of ambient light. For a linear
+// projector its 3-step modulation depth B_D / mean(D) is exactly 1 at every pixel, whatever the
+// scene; a power law R(v) = v^γ raises it (mean depth 1.38 at γ = 2.2). The mean depth over
+// well-lit, unclipped pixels of every 16th row (~140 k samples at 1688×1352, a small fraction
+// of the decode) therefore measures γ; the 3-step phase error of a full-contrast sinusoid seen
+// through v^γ (up to ±0.28 rad at γ = 2.2, i.e. ±4.5 % of the axis on the one-period cue) is
+// then a known function of the phase that is inverted for the cue and the fine phase alike.
+double estimateGamma(const FrameSequence& frames, int axis, int cueFrame) {
     const int n = frames[0].cols;
-    std::vector<float> buf(3 * n);
-    float* D[3] = {buf.data(), buf.data() + n, buf.data() + 2 * n};
+    kernels::RowScratch s(4, n);
+    std::vector<uchar> clip(n), shade(n);
     double sum = 0;
     long count = 0;
-    for (int y = 0; y < frames[0].rows; y += 4) {
-        const uchar* I[9];
-        for (int k = 0; k < 9; ++k) I[k] = frames[k].ptr<uchar>(y);
-        carrierFree(I, axis, n, D);
+    for (int y = 8; y < frames[0].rows; y += 16) {
+        const uchar* g[9];
+        groupRows(frames, axis, y, g);
+        const uchar* cue[3] = {frames[cueFrame].ptr<uchar>(y), frames[cueFrame + 1].ptr<uchar>(y),
+                               frames[cueFrame + 2].ptr<uchar>(y)};
+        float *phase = s.row(0), *amp = s.row(1), *dmean = s.row(2), *cphase = s.row(3);
+        modulatedPass1(g, cue, 0, n, phase, amp, dmean, cphase, clip.data(), shade.data());
         for (int i = 0; i < n; ++i) {
-            uchar mx = 0;
-            for (int k = 0; k < 9; ++k) mx = std::max(mx, I[k][i]);
-            const float re = D[0][i] - 0.5f * (D[1][i] + D[2][i]);
-            const float im = 0.8660254f * (D[1][i] - D[2][i]);
-            const float mean = (D[0][i] + D[1][i] + D[2][i]) / 3.0f;
-            const float amp = (2.0f / 3.0f) * std::sqrt(re * re + im * im);
-            if (mx == 255 || amp < 20.0f || mean <= 0) continue;
-            sum += amp / mean;
+            if (clip[i] || !(amp[i] >= 20.0f) || !(dmean[i] > 0)) continue;
+            sum += amp[i] / dmean[i];
             ++count;
         }
     }
@@ -93,7 +274,7 @@ cv::Mat PhaseShiftModulatedEncoder::pattern(int k) const {
     const bool vertical = !hasHorizontal(params_.dir) || k >= 3;
     const int step = k % 3;
     const int len = vertical ? H : W;
-    cv::Mat row = phaseGroupPattern(step, 3, len, len);
+    cv::Mat row = kernels::phaseRowPattern(len, 2.0 * CV_PI * step / 3, len);
     if (!vertical) return row;
     cv::Mat col;
     cv::transpose(row, col);
@@ -115,57 +296,34 @@ DecodedMaps PhaseShiftModulatedDecoder::decode(const FrameSequence& frames) cons
     const bool doH = hasHorizontal(params_.dir), doV = hasVertical(params_.dir);
     if (doH) out.up.create(size, CV_32F);
     if (doV) out.vp.create(size, CV_32F);
-    const kernels::StepWeights w3 = kernels::StepWeights::uniform(3);
-    const double gamma = estimateGamma(frames, doH ? 0 : 1);
+    const double gamma = estimateGamma(frames, doH ? 0 : 1, 9);
     const kernels::GammaPhaseCorrection corr(gamma);
     kernels::forRows(size.height, [&](int r0, int r1) {
-        kernels::RowScratch s(8, n);
-        float *S = s.row(0), *C = s.row(1), *phase = s.row(2), *amp = s.row(3), *coarse = s.row(4);
-        float* D[3] = {s.row(5), s.row(6), s.row(7)};
-        std::vector<uchar> mx(n), mxc(n);
+        kernels::RowScratch s(4, n);
+        float *phase = s.row(0), *amp = s.row(1), *dmean = s.row(2), *cphase = s.row(3);
+        std::vector<uchar> clip(n), shade(n);
         for (int y = r0; y < r1; ++y) {
             uchar* mask = out.mask.ptr<uchar>(y);
             std::fill(mask, mask + n, uchar(255));
-            const uchar* I[9];
-            for (int k = 0; k < 9; ++k) I[k] = frames[k].ptr<uchar>(y);
-            for (int i = 0; i < n; ++i) {
-                uchar m = 0;
-                for (int k = 0; k < 9; ++k) m = std::max(m, I[k][i]);
-                mx[i] = m;
-            }
             int cueFrame = 9;
             bool first = true;
             for (int axis = 0; axis < 2; ++axis) {
                 if ((axis == 0 && !doH) || (axis == 1 && !doV)) continue;
-                carrierFree(I, axis, n, D);
-                for (int i = 0; i < n; ++i) {
-                    S[i] = w3.s[0] * D[0][i] + w3.s[1] * D[1][i] + w3.s[2] * D[2][i];
-                    C[i] = w3.c[0] * D[0][i] + w3.c[1] * D[1][i] + w3.c[2] * D[2][i];
-                }
-                kernels::phaseRow(S, C, 1.0f, n, phase, amp);
-                corr.apply(phase, n);
-                const int L = axis == 0 ? params_.screenCols : params_.screenRows;
-                const int periods = axis == 0 ? kPeriodsX : kPeriodsY;
+                const uchar* g[9];
+                groupRows(frames, axis, y, g);
                 const uchar* cue[3] = {frames[cueFrame].ptr<uchar>(y), frames[cueFrame + 1].ptr<uchar>(y),
                                        frames[cueFrame + 2].ptr<uchar>(y)};
                 cueFrame += 3;
-                float* cphase = s.row(0);  // S is free again
-                kernels::accumulateRow(cue, w3, n, cphase, C, nullptr, mxc.data());
-                kernels::phaseRow(cphase, C, 1.0f, n, cphase, nullptr);
+                modulatedPass1(g, cue, 0, n, phase, amp, dmean, cphase, clip.data(),
+                               first ? out.shading.ptr<uchar>(y) : shade.data());
+                corr.apply(phase, n);
                 corr.apply(cphase, n);
-                const float scale = L / kernels::kTwoPi;
-                for (int i = 0; i < n; ++i) coarse[i] = cphase[i] * scale;
+                const float L = float(axis == 0 ? params_.screenCols : params_.screenRows);
+                const float periods = float(axis == 0 ? kPeriodsX : kPeriodsY);
                 float* coord = axis == 0 ? out.up.ptr<float>(y) : out.vp.ptr<float>(y);
-                kernels::unwrapRow(phase, coarse, float(double(L) / periods), periods - 1, n, coord, mask);
-                kernels::maskEdgeRow(coord, float(L), n, mask);
-                // The carrier-free sinusoid has amplitude B_D = 3/4 of the frames' modulation
-                // times ½ (the other carrier's mean); the original's shading = sat8(|F1|·2/3) = B_D.
-                kernels::thresholdMaskRow(amp, 20.0f, n, mask);
-                kernels::saturationMaskRow(mxc.data(), n, mask);
-                if (first) kernels::toShadingRow(amp, 1.0f, n, out.shading.ptr<uchar>(y));
+                modulatedPass2(phase, cphase, amp, clip.data(), n, periods, L, coord, mask);
                 first = false;
             }
-            kernels::saturationMaskRow(mx.data(), n, mask);
         }
     });
     return out;
