@@ -1,4 +1,5 @@
 #include "core/codec/gray_code.h"
+#include "core/util/simd_dispatch.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -27,18 +28,17 @@ cv::Mat grayPlane(int length, int bit) {
 int planesFor(int nbits, int wanted) { return std::min(nbits, wanted); }
 
 // Adds one bit plane to the per-pixel code: bit = pixel brighter than the mid-level.
-SL_SIMD_CLONES
-void accumulatePlane(const uchar* __restrict plane, const uchar* __restrict on,
+SL_SIMD_INLINE void accumulatePlaneBody(const uchar* __restrict plane, const uchar* __restrict on,
                      const uchar* __restrict off, int n, uint16_t* __restrict code) {
     for (int x = 0; x < n; ++x) {
         const int mid2 = on[x] + off[x];
         code[x] = static_cast<uint16_t>((code[x] << 1) | (2 * plane[x] > mid2 ? 1 : 0));
     }
 }
+SL_SIMD_DISPATCH(void, accumulatePlane, (const uchar* plane, const uchar* on, const uchar* off, int n, uint16_t* code), (plane, on, off, n, code))
 
 // Gray -> binary over the projected (most significant) bits, then the stripe centre.
-SL_SIMD_CLONES
-void codeToCoordinate(const uint16_t* __restrict code, int n, int missing, int extent,
+SL_SIMD_INLINE void codeToCoordinateBody(const uint16_t* __restrict code, int n, int missing, int extent,
                       float* __restrict coord) {
     const float stripe = static_cast<float>(1 << missing);
     const float centre = (stripe - 1.f) * 0.5f;
@@ -53,6 +53,7 @@ void codeToCoordinate(const uint16_t* __restrict code, int n, int missing, int e
         coord[x] = c < maxCoord ? c : maxCoord;
     }
 }
+SL_SIMD_DISPATCH(void, codeToCoordinate, (const uint16_t* code, int n, int missing, int extent, float* coord), (code, n, missing, extent, coord))
 
 void decodeGray(const FrameSequence& frames, int first, int planes, int nbits, int extent,
                 cv::Mat& coord) {

@@ -12,6 +12,30 @@ void check(const GrayCodePhaseShiftOptions& o) {
     if (o.steps < 3 || o.periodBits < 1 || o.periodBits > 10)
         throw CodecError("GrayCodePhaseShift: need steps >= 3 and 1 <= periodBits <= 10");
 }
+
+// The half-period Gray code k2 (two code words per phase period) picks the period of the
+// wrapped phase: near the period's start (φ ≤ π/2) the upper word's period, near its end
+// (φ ≥ 3π/2) the lower one's, in between k2/2 — a code edge misplaced by up to a quarter period
+// never changes the result.
+SL_SIMD_INLINE void combineRowBody(const uint16_t* __restrict code, const float* __restrict phase,
+                                   const float* __restrict B, const uchar* __restrict mx, float period,
+                                   int periods, int n, float* __restrict u, uchar* __restrict m,
+                                   uchar* __restrict sh) {
+    for (int x = 0; x < n; ++x) {
+        const int k2 = code[x];
+        const int k1 = k2 >> 1, k2p = (k2 + 1) >> 1;
+        const float ph = phase[x];
+        const int k = ph <= 0.5f * kernels::kPi ? k2p : (ph >= 1.5f * kernels::kPi ? k2p - 1 : k1);
+        u[x] = (ph / kernels::kTwoPi + static_cast<float>(k)) * period;
+        m[x] = (B[x] > 10.0f && mx[x] < 255 && k >= 0 && k < periods) ? 255 : 0;
+        float sv = B[x] + 0.5f;
+        sh[x] = static_cast<uchar>(sv > 255.f ? 255.f : sv);
+    }
+}
+SL_SIMD_DISPATCH(void, combineRow,
+                 (const uint16_t* code, const float* phase, const float* B, const uchar* mx, float period,
+                  int periods, int n, float* u, uchar* m, uchar* sh),
+                 (code, phase, B, mx, period, periods, n, u, m, sh))
 }  // namespace
 
 GrayCodePhaseShiftEncoder::GrayCodePhaseShiftEncoder(const CodecParams& p, GrayCodePhaseShiftOptions o)
@@ -47,29 +71,20 @@ AxisMaps GrayCodePhaseShiftDecoder::decodeAxis(const cv::Mat* frames, const Code
     out.shading.create(size, CV_8U);
     const int periods = 1 << o_.periodBits;
     kernels::forRows(size.height, [&](int r0, int r1) {
-        kernels::RowScratch s(5, n);
-        float *S = s.row(0), *C = s.row(1), *A = s.row(2), *phase = s.row(3), *B = s.row(4);
+        kernels::RowScratch s(3, n);
+        float *A = s.row(0), *phase = s.row(1), *B = s.row(2);
         std::vector<uchar> mx(n);
         std::vector<uint16_t> code(n);
         std::vector<const uchar*> rows(N);
         for (int y = r0; y < r1; ++y) {
             for (int k = 0; k < N; ++k) rows[k] = frames[k].ptr<uchar>(y);
-            kernels::accumulateRow(rows.data(), w, n, S, C, A, mx.data());
-            kernels::phaseRow(S, C, 1.0f, n, phase, B);
+            std::fill(mx.begin(), mx.end(), uchar(0));
+            kernels::phaseGroupRow(rows.data(), w, n, phase, B, A, mx.data());
             std::fill(code.begin(), code.end(), uint16_t(0));
             for (int p = 0; p < planes; ++p) kernels::bitPlaneRowF(frames[N + p].ptr<uchar>(y), A, n, code.data());
             kernels::grayDecodeRow(code.data(), n);
-            float* u = out.coord.ptr<float>(y);
-            uchar* m = out.mask.ptr<uchar>(y);
-            for (int x = 0; x < n; ++x) {
-                const int k2 = code[x];
-                const int k1 = k2 >> 1, k2p = (k2 + 1) >> 1;
-                const float ph = phase[x];
-                const int k = ph <= 0.5f * kernels::kPi ? k2p : (ph >= 1.5f * kernels::kPi ? k2p - 1 : k1);
-                u[x] = (ph / kernels::kTwoPi + k) * period;
-                m[x] = (B[x] > 10.0f && mx[x] < 255 && k >= 0 && k < periods) ? 255 : 0;
-            }
-            kernels::toShadingRow(B, 1.0f, n, out.shading.ptr<uchar>(y));
+            combineRow(code.data(), phase, B, mx.data(), period, periods, n, out.coord.ptr<float>(y),
+                       out.mask.ptr<uchar>(y), out.shading.ptr<uchar>(y));
         }
     });
     return out;

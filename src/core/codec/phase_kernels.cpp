@@ -1,6 +1,6 @@
 // Row kernels of phase_kernels.h. Inner loops are simple element-wise loops over raw pointers
-// so that -O3 vectorises them; the hot ones are also compiled for AVX2+FMA and picked at load
-// time (target_clones), which keeps the baseline build portable.
+// so that -O3 vectorises them; every kernel is also compiled for AVX2 + FMA and picked at load
+// time (util/simd_dispatch.h), which keeps the baseline build portable.
 #include "core/codec/phase_kernels.h"
 
 #include <algorithm>
@@ -9,6 +9,7 @@
 #include <opencv2/core/utility.hpp>
 
 #include "core/error.h"
+#include "core/util/simd_dispatch.h"
 
 
 namespace sl::kernels {
@@ -47,7 +48,7 @@ StepWeights StepWeights::fromShifts(const std::vector<double>& deltas) {
 namespace {
 // One fused pass per frame: S, C (always), mean and max (when asked for).
 template <bool kMean, bool kMax>
-inline void accumulateFused(const uchar* const* rows, const StepWeights& w, int n, float* __restrict S,
+SL_SIMD_INLINE void accumulateFused(const uchar* const* rows, const StepWeights& w, int n, float* __restrict S,
                             float* __restrict C, float* __restrict mean, uchar* __restrict maxOut) {
     const int N = w.size();
     {
@@ -78,8 +79,7 @@ inline void accumulateFused(const uchar* const* rows, const StepWeights& w, int 
 }
 }  // namespace
 
-SL_KERNEL_CLONES
-void accumulateRow(const uchar* const* rows, const StepWeights& w, int n, float* S, float* C,
+SL_SIMD_INLINE void accumulateRowBody(const uchar* const* rows, const StepWeights& w, int n, float* S, float* C,
                    float* mean, uchar* maxOut) {
     // S and C are always wanted by callers; scratch keeps the kernel branch-free otherwise.
     thread_local std::vector<float> scratch;
@@ -93,16 +93,148 @@ void accumulateRow(const uchar* const* rows, const StepWeights& w, int n, float*
     else if (maxOut) accumulateFused<false, true>(rows, w, n, S, C, mean, maxOut);
     else accumulateFused<false, false>(rows, w, n, S, C, mean, maxOut);
 }
+SL_SIMD_DISPATCH(void, accumulateRow, (const uchar* const* rows, const StepWeights& w, int n, float* S, float* C, float* mean, uchar* maxOut), (rows, w, n, S, C, mean, maxOut))
 
-SL_KERNEL_CLONES
-void phaseRow(const float* S, const float* C, float ampScale, int n, float* phase, float* amp) {
+SL_SIMD_INLINE void phaseRowBody(const float* S, const float* C, float ampScale, int n, float* phase, float* amp) {
     for (int i = 0; i < n; ++i) phase[i] = atan2p(S[i], C[i]);
     if (amp)
         for (int i = 0; i < n; ++i) amp[i] = ampScale * std::sqrt(S[i] * S[i] + C[i] * C[i]);
 }
+SL_SIMD_DISPATCH(void, phaseRow, (const float* S, const float* C, float ampScale, int n, float* phase, float* amp), (S, C, ampScale, n, phase, amp))
 
-SL_KERNEL_CLONES
-void unwrapRow(const float* phase, const float* coarse, float period, int maxK, int n, float* out,
+namespace {
+// A group of N frames with the frame loop unrolled: one pass over the pixels, the sums stay in
+// registers. The maximum runs as its own byte-wide loop (32 pixels per instruction): mixing it
+// into the float loop would make the vectoriser work on 32 pixels at once and spill.
+template <int N, bool kAmp, bool kMean, bool kMax>
+SL_SIMD_INLINE void phaseGroupFixed(const uchar* const* rowsIn, const StepWeights& w, int n,
+                                    float* __restrict phase, float* __restrict amp,
+                                    float* __restrict mean, uchar* __restrict maxIO) {
+    const uchar* __restrict r[N];
+    float cw[N], sw[N], aw[N];
+    for (int k = 0; k < N; ++k) r[k] = rowsIn[k], cw[k] = w.c[k], sw[k] = w.s[k], aw[k] = w.a[k];
+    const float ampScale = w.ampScale;
+#pragma GCC ivdep
+    for (int i = 0; i < n; ++i) {
+        float S = 0.f, C = 0.f, A = 0.f;
+#pragma GCC unroll 16
+        for (int k = 0; k < N; ++k) {
+            const float v = static_cast<float>(r[k][i]);
+            S += sw[k] * v;
+            C += cw[k] * v;
+            if (kMean) A += aw[k] * v;
+        }
+        phase[i] = atan2p(S, C);
+        if (kAmp) amp[i] = ampScale * std::sqrt(S * S + C * C);
+        if (kMean) mean[i] = A;
+    }
+    if (kMax) {
+#pragma GCC ivdep
+        for (int i = 0; i < n; ++i) {
+            uchar m = maxIO[i];
+#pragma GCC unroll 16
+            for (int k = 0; k < N; ++k) m = r[k][i] > m ? r[k][i] : m;
+            maxIO[i] = m;
+        }
+    }
+}
+
+template <int N>
+SL_SIMD_INLINE void phaseGroupN(const uchar* const* rows, const StepWeights& w, int n, float* phase,
+                                float* amp, float* mean, uchar* maxIO) {
+    const int sel = (amp ? 1 : 0) | (mean ? 2 : 0) | (maxIO ? 4 : 0);
+    switch (sel) {
+        case 0: return phaseGroupFixed<N, false, false, false>(rows, w, n, phase, amp, mean, maxIO);
+        case 1: return phaseGroupFixed<N, true, false, false>(rows, w, n, phase, amp, mean, maxIO);
+        case 2: return phaseGroupFixed<N, false, true, false>(rows, w, n, phase, amp, mean, maxIO);
+        case 3: return phaseGroupFixed<N, true, true, false>(rows, w, n, phase, amp, mean, maxIO);
+        case 4: return phaseGroupFixed<N, false, false, true>(rows, w, n, phase, amp, mean, maxIO);
+        case 5: return phaseGroupFixed<N, true, false, true>(rows, w, n, phase, amp, mean, maxIO);
+        case 6: return phaseGroupFixed<N, false, true, true>(rows, w, n, phase, amp, mean, maxIO);
+        default: return phaseGroupFixed<N, true, true, true>(rows, w, n, phase, amp, mean, maxIO);
+    }
+}
+}  // namespace
+
+SL_SIMD_INLINE void phaseGroupRowBody(const uchar* const* rows, const StepWeights& w, int n, float* phase,
+                                      float* amp, float* mean, uchar* maxIO) {
+    switch (w.size()) {
+        case 3: return phaseGroupN<3>(rows, w, n, phase, amp, mean, maxIO);
+        case 4: return phaseGroupN<4>(rows, w, n, phase, amp, mean, maxIO);
+        case 5: return phaseGroupN<5>(rows, w, n, phase, amp, mean, maxIO);
+        case 6: return phaseGroupN<6>(rows, w, n, phase, amp, mean, maxIO);
+        case 8: return phaseGroupN<8>(rows, w, n, phase, amp, mean, maxIO);
+        case 9: return phaseGroupN<9>(rows, w, n, phase, amp, mean, maxIO);
+        case 12: return phaseGroupN<12>(rows, w, n, phase, amp, mean, maxIO);
+        default: break;
+    }
+    // Any other size: sums through a small block buffer.
+    constexpr int kBlock = 512;
+    float S[kBlock], C[kBlock];
+    uchar mx[kBlock];
+    std::vector<const uchar*> rb(w.size());
+    for (int i0 = 0; i0 < n; i0 += kBlock) {
+        const int m = std::min(kBlock, n - i0);
+        for (int k = 0; k < w.size(); ++k) rb[k] = rows[k] + i0;
+        accumulateRowBody(rb.data(), w, m, S, C, mean ? mean + i0 : nullptr, maxIO ? mx : nullptr);
+        phaseRowBody(S, C, w.ampScale, m, phase + i0, amp ? amp + i0 : nullptr);
+        if (maxIO)
+            for (int i = 0; i < m; ++i) maxIO[i0 + i] = std::max(maxIO[i0 + i], mx[i]);
+    }
+}
+SL_SIMD_DISPATCH(void, phaseGroupRow,
+                 (const uchar* const* rows, const StepWeights& w, int n, float* phase, float* amp,
+                  float* mean, uchar* maxInOut),
+                 (rows, w, n, phase, amp, mean, maxInOut))
+
+template <bool kUnwrap>
+SL_SIMD_INLINE void unwrapFinishRowT(const float* __restrict phase, const float* __restrict coarse,
+                                     float period, int maxK, const float* __restrict amp, float minAmp,
+                                     float shadingScale, const uchar* __restrict maxSample, float length,
+                                     int n, float* __restrict coord, uchar* __restrict mask,
+                                     uchar* __restrict shading) {
+    const float inv2pi = 1.0f / kTwoPi, invP = 1.0f / period, fk = static_cast<float>(maxK);
+    const float edge = length - 0.5f;
+    for (int i = 0; i < n; ++i) {
+        const float f = phase[i] * inv2pi;
+        bool ok = true;
+        float c = f * period;
+        if (kUnwrap) {
+            const float kr = coarse[i] * invP - f;
+            const float k = roundNearest(kr);
+            const float d = kr - k;
+            c = (f + k) * period;
+            ok = (d < 0.25f) & (d > -0.25f) & (k >= 0.0f) & (k <= fk);
+        }
+        const float b = amp[i];
+        ok = ok & (b > minAmp) & (maxSample[i] < 255) & (c < edge);
+        coord[i] = c;
+        mask[i] = ok ? mask[i] : 0;
+        float sv = b * shadingScale + 0.5f;
+        sv = sv < 0 ? 0 : (sv > 255 ? 255 : sv);
+        shading[i] = static_cast<uchar>(sv);
+    }
+}
+
+SL_SIMD_INLINE void unwrapFinishRowBody(const float* phase, const float* coarse, float period, int maxK,
+                                        const float* amp, float minAmp, float shadingScale,
+                                        const uchar* maxSample, float length, int n, float* coord,
+                                        uchar* mask, uchar* shading) {
+    if (coarse)
+        unwrapFinishRowT<true>(phase, coarse, period, maxK, amp, minAmp, shadingScale, maxSample, length, n,
+                               coord, mask, shading);
+    else
+        unwrapFinishRowT<false>(phase, coarse, period, maxK, amp, minAmp, shadingScale, maxSample, length, n,
+                                coord, mask, shading);
+}
+SL_SIMD_DISPATCH(void, unwrapFinishRow,
+                 (const float* phase, const float* coarse, float period, int maxK, const float* amp,
+                  float minAmp, float shadingScale, const uchar* maxSample, float length, int n,
+                  float* coord, uchar* mask, uchar* shading),
+                 (phase, coarse, period, maxK, amp, minAmp, shadingScale, maxSample, length, n, coord,
+                  mask, shading))
+
+SL_SIMD_INLINE void unwrapRowBody(const float* phase, const float* coarse, float period, int maxK, int n, float* out,
                uchar* mask) {
     const float inv2pi = 1.0f / kTwoPi, invP = 1.0f / period, fk = static_cast<float>(maxK);
     for (int i = 0; i < n; ++i) {
@@ -115,9 +247,9 @@ void unwrapRow(const float* phase, const float* coarse, float period, int maxK, 
         mask[i] = ok ? mask[i] : 0;
     }
 }
+SL_SIMD_DISPATCH(void, unwrapRow, (const float* phase, const float* coarse, float period, int maxK, int n, float* out, uchar* mask), (phase, coarse, period, maxK, n, out, mask))
 
-SL_KERNEL_CLONES
-void harmonicCorrectedPhaseRow(const float* S, const float* C, const float* S1, const float* C1,
+SL_SIMD_INLINE void harmonicCorrectedPhaseRowBody(const float* S, const float* C, const float* S1, const float* C1,
                                const float* S2, const float* C2, const float* S4, const float* C4,
                                int n, float* phase) {
     for (int i = 0; i < n; ++i) {
@@ -152,30 +284,34 @@ void harmonicCorrectedPhaseRow(const float* S, const float* C, const float* S1, 
         phase[i] = atan2p(ei, er);
     }
 }
+SL_SIMD_DISPATCH(void, harmonicCorrectedPhaseRow, (const float* S, const float* C, const float* S1, const float* C1, const float* S2, const float* C2, const float* S4, const float* C4, int n, float* phase), (S, C, S1, C1, S2, C2, S4, C4, n, phase))
 
-void maskEdgeRow(const float* coord, float length, int n, uchar* mask) {
+SL_SIMD_INLINE void maskEdgeRowBody(const float* coord, float length, int n, uchar* mask) {
     const float edge = length - 0.5f;
     for (int i = 0; i < n; ++i) mask[i] = coord[i] < edge ? mask[i] : 0;
 }
+SL_SIMD_DISPATCH(void, maskEdgeRow, (const float* coord, float length, int n, uchar* mask), (coord, length, n, mask))
 
-void thresholdMaskRow(const float* value, float threshold, int n, uchar* mask) {
+SL_SIMD_INLINE void thresholdMaskRowBody(const float* value, float threshold, int n, uchar* mask) {
     for (int i = 0; i < n; ++i) mask[i] = value[i] > threshold ? mask[i] : 0;
 }
+SL_SIMD_DISPATCH(void, thresholdMaskRow, (const float* value, float threshold, int n, uchar* mask), (value, threshold, n, mask))
 
-void saturationMaskRow(const uchar* maxSample, int n, uchar* mask) {
+SL_SIMD_INLINE void saturationMaskRowBody(const uchar* maxSample, int n, uchar* mask) {
     for (int i = 0; i < n; ++i) mask[i] = maxSample[i] < 255 ? mask[i] : 0;
 }
+SL_SIMD_DISPATCH(void, saturationMaskRow, (const uchar* maxSample, int n, uchar* mask), (maxSample, n, mask))
 
-void toShadingRow(const float* v, float scale, int n, uchar* out) {
+SL_SIMD_INLINE void toShadingRowBody(const float* v, float scale, int n, uchar* out) {
     for (int i = 0; i < n; ++i) {
         float x = v[i] * scale + 0.5f;
         x = x < 0 ? 0 : (x > 255 ? 255 : x);
         out[i] = static_cast<uchar>(x);
     }
 }
+SL_SIMD_DISPATCH(void, toShadingRow, (const float* v, float scale, int n, uchar* out), (v, scale, n, out))
 
-SL_KERNEL_CLONES
-void bitPlaneRow(const uchar* frame, const uchar* reference, int n, uint16_t* code,
+SL_SIMD_INLINE void bitPlaneRowBody(const uchar* frame, const uchar* reference, int n, uint16_t* code,
                  uint8_t* minContrast) {
     for (int i = 0; i < n; ++i) {
         const int d = static_cast<int>(frame[i]) - static_cast<int>(reference[i]);
@@ -184,9 +320,9 @@ void bitPlaneRow(const uchar* frame, const uchar* reference, int n, uint16_t* co
         if (minContrast) minContrast[i] = static_cast<uint8_t>(std::min<int>(minContrast[i], ad));
     }
 }
+SL_SIMD_DISPATCH(void, bitPlaneRow, (const uchar* frame, const uchar* reference, int n, uint16_t* code, uint8_t* minContrast), (frame, reference, n, code, minContrast))
 
-SL_KERNEL_CLONES
-void bitPlanePairRow(const uchar* __restrict frame, const uchar* __restrict inverse, int n, int threshold,
+SL_SIMD_INLINE void bitPlanePairRowBody(const uchar* __restrict frame, const uchar* __restrict inverse, int n, int threshold,
                      uint16_t* __restrict code, uint8_t* __restrict weak, uint8_t* __restrict strongest) {
     for (int i = 0; i < n; ++i) {
         const int a = frame[i], b = inverse[i];
@@ -197,14 +333,15 @@ void bitPlanePairRow(const uchar* __restrict frame, const uchar* __restrict inve
         strongest[i] = static_cast<uint8_t>(strongest[i] > ad ? strongest[i] : ad);
     }
 }
+SL_SIMD_DISPATCH(void, bitPlanePairRow, (const uchar* frame, const uchar* inverse, int n, int threshold, uint16_t* code, uint8_t* weak, uint8_t* strongest), (frame, inverse, n, threshold, code, weak, strongest))
 
-SL_KERNEL_CLONES
-void bitPlaneRowF(const uchar* frame, const float* reference, int n, uint16_t* code) {
+SL_SIMD_INLINE void bitPlaneRowFBody(const uchar* frame, const float* reference, int n, uint16_t* code) {
     for (int i = 0; i < n; ++i)
         code[i] = static_cast<uint16_t>((code[i] << 1) | (frame[i] > reference[i] ? 1 : 0));
 }
+SL_SIMD_DISPATCH(void, bitPlaneRowF, (const uchar* frame, const float* reference, int n, uint16_t* code), (frame, reference, n, code))
 
-void grayDecodeRow(uint16_t* code, int n) {
+SL_SIMD_INLINE void grayDecodeRowBody(uint16_t* code, int n) {
     for (int i = 0; i < n; ++i) {
         uint16_t g = code[i];
         g ^= g >> 1;
@@ -214,6 +351,7 @@ void grayDecodeRow(uint16_t* code, int n) {
         code[i] = g;
     }
 }
+SL_SIMD_DISPATCH(void, grayDecodeRow, (uint16_t* code, int n), (code, n))
 
 cv::Mat phaseRowPattern(int length, double phi0, double period) {
     cv::Mat row(1, length, CV_8U);

@@ -13,6 +13,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/util/simd_dispatch.h"
+
 // Hot row functions are compiled twice (AVX2 and baseline x86-64) and picked at load time.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define SL_KERNEL_CLONES __attribute__((target_clones("avx2", "default")))
@@ -27,7 +29,7 @@ constexpr float kTwoPi = 6.28318530717959f;
 
 // atan2(y, x) mapped to [0, 2π), branch-free. Maximum error 2.2e-6 rad measured, below 2e-5 (in
 // tests/codecs/test_phase_kernels.cpp against std::atan2 over the full circle).
-inline float atan2p(float y, float x) {
+SL_SIMD_INLINE float atan2p(float y, float x) {
     const float ax = std::fabs(x), ay = std::fabs(y);
     const float mx = ax > ay ? ax : ay;
     const float mn = ax > ay ? ay : ax;
@@ -44,7 +46,7 @@ inline float atan2p(float y, float x) {
 
 // Round to nearest (halves away from zero) with plain SSE2 conversions, so loops using it
 // vectorise without SSE4.1; |x| < 2^31.
-inline float roundNearest(float x) {
+SL_SIMD_INLINE float roundNearest(float x) {
     return static_cast<float>(static_cast<int>(x + (x >= 0 ? 0.5f : -0.5f)));
 }
 
@@ -70,6 +72,21 @@ void accumulateRow(const uchar* const* rows, const StepWeights& w, int n, float*
 
 // phase = atan2p(S, C) in [0, 2π); amp = B (optional).
 void phaseRow(const float* S, const float* C, float ampScale, int n, float* phase, float* amp);
+
+// One N-step group on a row in a single fused pass (the sums never leave registers): phase in
+// [0, 2π), amplitude B = ampScale·hypot(S, C) and mean A (each optional), and
+// maxInOut = max(maxInOut, every sample of the group) (optional; the caller initialises it, so
+// several groups can share one saturation record). Specialised for the common group sizes
+// (3, 4, 5, 6, 8, 9, 12 steps); other sizes take accumulateRow + phaseRow.
+void phaseGroupRow(const uchar* const* rows, const StepWeights& w, int n, float* phase, float* amp,
+                   float* mean, uchar* maxInOut);
+
+// The end of a temporal chain in one pass: unwrapRow of `phase` (period `period`, 0 ≤ k ≤ maxK)
+// against `coarse` (null: no unwrapping, coord = phase·period/2π), then mask &= amp > minAmp, maxSample < 255 and coord < length − 0.5
+// (maskEdgeRow); shading = sat8(shadingScale·amp). Writes coord and shading; ANDs into mask.
+void unwrapFinishRow(const float* phase, const float* coarse, float period, int maxK, const float* amp,
+                     float minAmp, float shadingScale, const uchar* maxSample, float length, int n,
+                     float* coord, uchar* mask, uchar* shading);
 
 // Temporal unwrapping of a fine phase (period `period` px) against a coarse absolute coordinate
 // (px) of the same axis: k = round(coarse/period − φ/2π). The pixel keeps its mask only when

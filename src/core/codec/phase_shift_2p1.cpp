@@ -1,4 +1,5 @@
 #include "core/codec/phase_shift_2p1.h"
+#include "core/util/simd_dispatch.h"
 
 #include <cmath>
 
@@ -24,8 +25,7 @@ cv::Mat PhaseShift2p1Encoder::axisPattern(int k, const CodecAxis& a) const {
 }
 
 namespace {
-SL_KERNEL_CLONES
-void row2p1(const uchar* __restrict p1, const uchar* __restrict p2, const uchar* __restrict p3, int n,
+SL_SIMD_INLINE void row2p1Body(const uchar* __restrict p1, const uchar* __restrict p2, const uchar* __restrict p3, int n,
             float delta, float scale, float* __restrict u, uchar* __restrict m, uchar* __restrict sh) {
     for (int x = 0; x < n; ++x) {
         const float i3 = p3[x];
@@ -44,6 +44,7 @@ void row2p1(const uchar* __restrict p1, const uchar* __restrict p2, const uchar*
         m[x] = ok ? 255 : 0;
     }
 }
+SL_SIMD_DISPATCH(void, row2p1, (const uchar* p1, const uchar* p2, const uchar* p3, int n, float delta, float scale, float* u, uchar* m, uchar* sh), (p1, p2, p3, n, delta, scale, u, m, sh))
 }  // namespace
 
 AxisMaps PhaseShift2p1Decoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {

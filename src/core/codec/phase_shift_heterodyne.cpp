@@ -12,6 +12,13 @@ void check(const PhaseShiftHeterodyneOptions& o) {
         throw CodecError("PhaseShiftHeterodyne: need steps >= 3 and periods p1 > p2 > p3 with "
                          "(p1 - p2) - (p2 - p3) = 1");
 }
+// Phase of the beat of two wrapped phases: (x − z) mod 2π.
+void beatRow(const float* x, const float* z, int n, float* o) {
+    for (int i = 0; i < n; ++i) {
+        const float d = x[i] - z[i];
+        o[i] = d < 0 ? d + kernels::kTwoPi : d;
+    }
+}
 }  // namespace
 
 PhaseShiftHeterodyneEncoder::PhaseShiftHeterodyneEncoder(const CodecParams& p, PhaseShiftHeterodyneOptions o)
@@ -37,14 +44,14 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
     out.mask.create(size, CV_8U);
     out.shading.create(size, CV_8U);
     const int* per = o_.periods;
-    const int beat12 = per[0] - per[1], beat23 = per[1] - per[2];
+    const int beat12 = per[0] - per[1];
     const float L = static_cast<float>(a.length);
     kernels::forRows(size.height, [&](int r0, int r1) {
-        kernels::RowScratch s(10, n);
-        float *S = s.row(0), *C = s.row(1), *B = s.row(2), *tmp = s.row(3);
-        float* ph[3] = {s.row(4), s.row(5), s.row(6)};
-        float *b12 = s.row(7), *b23 = s.row(8), *coord = s.row(9);
-        std::vector<uchar> mx(n), mxAll(n, 0);
+        kernels::RowScratch s(8, n);
+        float *B = s.row(0), *tmp = s.row(1);
+        float* ph[3] = {s.row(2), s.row(3), s.row(4)};
+        float *b12 = s.row(5), *b23 = s.row(6), *coord = s.row(7);
+        std::vector<uchar> mxAll(n);
         std::vector<const uchar*> rows(N);
         for (int y = r0; y < r1; ++y) {
             uchar* m = out.mask.ptr<uchar>(y);
@@ -52,29 +59,18 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
             std::fill(mxAll.begin(), mxAll.end(), uchar(0));
             for (int g = 2; g >= 0; --g) {
                 for (int k = 0; k < N; ++k) rows[k] = frames[g * N + k].ptr<uchar>(y);
-                kernels::accumulateRow(rows.data(), w, n, S, C, nullptr, mx.data());
-                kernels::phaseRow(S, C, 1.0f, n, ph[g], B);
-                kernels::thresholdMaskRow(B, 10.0f, n, m);
-                for (int i = 0; i < n; ++i) mxAll[i] = std::max(mxAll[i], mx[i]);
+                kernels::phaseGroupRow(rows.data(), w, n, ph[g], B, nullptr, mxAll.data());
+                if (g > 0) kernels::thresholdMaskRow(B, 10.0f, n, m);  // group 0: in the final pass
             }
-            kernels::toShadingRow(B, 1.0f, n, out.shading.ptr<uchar>(y));  // B of group 0
-            auto beat = [&](const float* x, const float* z, float* o) {
-                for (int i = 0; i < n; ++i) {
-                    const float d = x[i] - z[i];
-                    o[i] = d < 0 ? d + kernels::kTwoPi : d;
-                }
-            };
-            beat(ph[0], ph[1], b12);
-            beat(ph[1], ph[2], b23);
-            beat(b12, b23, tmp);  // one period: absolute
+            beatRow(ph[0], ph[1], n, b12);
+            beatRow(ph[1], ph[2], n, b23);
+            beatRow(b12, b23, n, tmp);  // one period: absolute
             const float s1 = L / kernels::kTwoPi;
             for (int i = 0; i < n; ++i) coord[i] = tmp[i] * s1;
-            float* u = out.coord.ptr<float>(y);
             kernels::unwrapRow(b12, coord, L / beat12, beat12 - 1, n, tmp, m);
-            kernels::unwrapRow(ph[0], tmp, L / per[0], per[0] - 1, n, u, m);
-            kernels::maskEdgeRow(u, L, n, m);
-            (void)beat23;
-            kernels::saturationMaskRow(mxAll.data(), n, m);
+            // Finest group, with its amplitude B for mask and shading.
+            kernels::unwrapFinishRow(ph[0], tmp, L / per[0], per[0] - 1, B, 10.0f, 1.0f, mxAll.data(), L, n,
+                                     out.coord.ptr<float>(y), m, out.shading.ptr<uchar>(y));
         }
     });
     return out;

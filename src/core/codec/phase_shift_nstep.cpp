@@ -29,8 +29,8 @@ struct CueCorrection {
 };
 
 // coarse = wrap(m + δ(m)) · scale, nearest table entry (error < 1e-3 rad); branch-free.
-SL_KERNEL_CLONES
-void correctCueRow(const float* __restrict delta, const float* m, float scale, int n, float* out) {
+SL_SIMD_INLINE void correctCueRowBody(const float* __restrict delta, const float* m, float scale, int n,
+                                      float* out) {
     const float toIndex = CueCorrection::kN / kernels::kTwoPi;
     for (int i = 0; i < n; ++i) {
         int j = static_cast<int>(m[i] * toIndex);
@@ -41,9 +41,11 @@ void correctCueRow(const float* __restrict delta, const float* m, float scale, i
         out[i] = v * scale;
     }
 }
+SL_SIMD_DISPATCH(void, correctCueRow, (const float* delta, const float* m, float scale, int n, float* out),
+                 (delta, m, scale, n, out))
 
 // Relative 2nd harmonic of the projector's sinusoids, measured on the 9-step group over every
-// 8th row (a property of the projector, the same for every pixel): mean of
+// 16th row (a property of the projector, the same for every pixel): mean of
 // Re(z2·conj(z1)²)/|z1|³ over well-modulated, unclipped pixels.
 double measureSecondHarmonic(const cv::Mat* frames, int N, const kernels::StepWeights& w1,
                              const kernels::StepWeights& w2) {
@@ -53,7 +55,7 @@ double measureSecondHarmonic(const cv::Mat* frames, int N, const kernels::StepWe
     std::vector<const uchar*> rows(N);
     double sum = 0;
     long count = 0;
-    for (int y = 0; y < frames[0].rows; y += 8) {
+    for (int y = 0; y < frames[0].rows; y += 16) {
         for (int k = 0; k < N; ++k) rows[k] = frames[k].ptr<uchar>(y);
         kernels::accumulateRow(rows.data(), w1, n, s.row(0), s.row(1), nullptr, mx.data());
         kernels::accumulateRow(rows.data(), w2, n, s.row(2), s.row(3), nullptr, nullptr);
@@ -87,32 +89,25 @@ AxisMaps PhaseShiftNStepDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     out.mask.create(size, CV_8U);
     out.shading.create(size, CV_8U);
     kernels::forRows(size.height, [&](int r0, int r1) {
-        kernels::RowScratch s(7, n);
-        float *S1 = s.row(0), *C1 = s.row(1), *B = s.row(2), *Sc = s.row(3), *Cc = s.row(4),
-              *phase = s.row(5), *coarse = s.row(6);
-        std::vector<uchar> mx(n), mxc(n);
+        kernels::RowScratch s(3, n);
+        float *B = s.row(0), *phase = s.row(1), *coarse = s.row(2);
+        std::vector<uchar> mx(n);
         const uchar* fine[N];
         const uchar* cue[3];
         const float cs = L / kernels::kTwoPi;
         for (int y = r0; y < r1; ++y) {
             for (int k = 0; k < N; ++k) fine[k] = frames[k].ptr<uchar>(y);
             for (int k = 0; k < 3; ++k) cue[k] = frames[N + k].ptr<uchar>(y);
-            kernels::accumulateRow(fine, w1, n, S1, C1, nullptr, mx.data());
-            kernels::accumulateRow(cue, w3, n, Sc, Cc, nullptr, mxc.data());
-            kernels::phaseRow(Sc, Cc, 1.0f, n, coarse, nullptr);
+            std::fill(mx.begin(), mx.end(), uchar(0));
+            kernels::phaseGroupRow(fine, w1, n, phase, B, nullptr, mx.data());
+            kernels::phaseGroupRow(cue, w3, n, coarse, nullptr, nullptr, mx.data());
             // Cue phase with the projector's 2nd harmonic removed: keeps the period choice
             // right under an uncompensated gamma.
             correctCueRow(correct.delta.data(), coarse, cs, n, coarse);
-            kernels::phaseRow(S1, C1, 1.0f, n, phase, B);
-            float* coord = out.coord.ptr<float>(y);
             uchar* mask = out.mask.ptr<uchar>(y);
             std::fill(mask, mask + n, uchar(255));
-            kernels::unwrapRow(phase, coarse, period, E::kPeriods - 1, n, coord, mask);
-            kernels::thresholdMaskRow(B, 20.0f, n, mask);
-            kernels::toShadingRow(B, 1.0f, n, out.shading.ptr<uchar>(y));
-            for (int i = 0; i < n; ++i) mx[i] = std::max(mx[i], mxc[i]);
-            kernels::saturationMaskRow(mx.data(), n, mask);
-            kernels::maskEdgeRow(coord, L, n, mask);
+            kernels::unwrapFinishRow(phase, coarse, period, E::kPeriods - 1, B, 20.0f, 1.0f, mx.data(), L, n,
+                                     out.coord.ptr<float>(y), mask, out.shading.ptr<uchar>(y));
         }
     });
     return out;

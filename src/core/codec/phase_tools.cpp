@@ -17,9 +17,8 @@ namespace {
 
 constexpr float kSqrt3 = 1.7320508075688772f;
 
-// The body is instantiated twice: for AVX2 + FMA and for baseline x86-64; the choice is made
-// once at run time (target_clones cannot combine two ISA extensions in one clone).
-inline __attribute__((always_inline)) void phaseCue3RowBody(const uchar* __restrict f0, const uchar* __restrict f1,
+// Instantiated per instruction set by SL_SIMD_DISPATCH (util/simd_dispatch.h).
+SL_SIMD_INLINE void phaseCue3RowBody(const uchar* __restrict f0, const uchar* __restrict f1,
                   const uchar* __restrict f2, const uchar* __restrict c0,
                   const uchar* __restrict c1, const uchar* __restrict c2, int n, float periods,
                   float scale, float minShading, float maxResidual, float* __restrict coord,
@@ -51,35 +50,13 @@ inline __attribute__((always_inline)) void phaseCue3RowBody(const uchar* __restr
     }
 }
 
-#define SL_PHASE_CUE3_ARGS                                                                     \
-    const uchar *__restrict f0, const uchar *__restrict f1, const uchar *__restrict f2,       \
-        const uchar *__restrict c0, const uchar *__restrict c1, const uchar *__restrict c2,   \
-        int n, float periods, float scale, float minShading, float maxResidual,               \
-        float *__restrict coord, uchar *__restrict mask, uchar *__restrict shading
-#define SL_PHASE_CUE3_CALL \
-    f0, f1, f2, c0, c1, c2, n, periods, scale, minShading, maxResidual, coord, mask, shading
+SL_SIMD_DISPATCH(void, phaseCue3Row,
+                 (const uchar* f0, const uchar* f1, const uchar* f2, const uchar* c0, const uchar* c1,
+                  const uchar* c2, int n, float periods, float scale, float minShading, float maxResidual,
+                  float* coord, uchar* mask, uchar* shading),
+                 (f0, f1, f2, c0, c1, c2, n, periods, scale, minShading, maxResidual, coord, mask, shading))
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#pragma GCC push_options
-#pragma GCC optimize("fp-contract=fast")
-__attribute__((target("avx2,fma"))) void phaseCue3RowAvx2Fma(SL_PHASE_CUE3_ARGS) {
-    phaseCue3RowBody(SL_PHASE_CUE3_CALL);
-}
-#pragma GCC pop_options
-void phaseCue3RowBaseline(SL_PHASE_CUE3_ARGS) { phaseCue3RowBody(SL_PHASE_CUE3_CALL); }
-using PhaseCue3RowFn = void (*)(SL_PHASE_CUE3_ARGS);
-const PhaseCue3RowFn phaseCue3Row = [] {
-    __builtin_cpu_init();
-    return (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
-               ? &phaseCue3RowAvx2Fma
-               : &phaseCue3RowBaseline;
-}();
-#else
-void phaseCue3Row(SL_PHASE_CUE3_ARGS) { phaseCue3RowBody(SL_PHASE_CUE3_CALL); }
-#endif
-
-SL_SIMD_CLONES
-void phase3Row(const uchar* __restrict f0, const uchar* __restrict f1, const uchar* __restrict f2,
+SL_SIMD_INLINE void phase3RowBody(const uchar* __restrict f0, const uchar* __restrict f1, const uchar* __restrict f2,
                int n, float scale, float minShading, float* __restrict coord,
                uchar* __restrict mask, uchar* __restrict shading) {
     const float extent = scale * kTwoPi;
@@ -93,6 +70,7 @@ void phase3Row(const uchar* __restrict f0, const uchar* __restrict f1, const uch
         shading[x] = static_cast<uchar>(mag > 255.f ? 255.f : mag + 0.5f);
     }
 }
+SL_SIMD_DISPATCH(void, phase3Row, (const uchar* f0, const uchar* f1, const uchar* f2, int n, float scale, float minShading, float* coord, uchar* mask, uchar* shading), (f0, f1, f2, n, scale, minShading, coord, mask, shading))
 
 // Shading is always computed (it keeps the kernels branch-free); a scratch image receives it
 // when the caller does not want it.

@@ -1,7 +1,8 @@
 // Shared per-pixel machinery of the phase-shift codecs: pattern vectors (spec §1.2), a fast
 // atan2 with known accuracy, the fused 3-step + cue kernel with temporal unwrapping and a
 // consistency test. Kernels run over row pointers, are written so the compiler vectorises
-// them, and are compiled for AVX2 and baseline x86-64 (picked at run time).
+// them, and are compiled for AVX-512, AVX2 + FMA and baseline x86-64 (picked at run time,
+// util/simd_dispatch.h).
 #pragma once
 
 #include <cmath>
@@ -10,9 +11,6 @@
 
 #include "core/codec/codec.h"
 #include "core/codec/phase_kernels.h"
-
-// Row kernels: AVX2 and baseline x86-64 clones picked at run time (see phase_kernels.h).
-#define SL_SIMD_CLONES SL_KERNEL_CLONES
 
 namespace sl::pstools {
 

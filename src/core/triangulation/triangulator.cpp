@@ -1,4 +1,5 @@
 #include "core/triangulation/triangulator.h"
+#include "core/util/simd_dispatch.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +9,6 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
 
-#include "core/codec/phase_tools.h"  // SL_SIMD_CLONES
 #include "core/error.h"
 
 namespace sl {
@@ -41,8 +41,7 @@ PlaneCoeffs planeCoeffs(const cv::Matx34d& P, int row) {
             static_cast<float>(-P(2, 2)),   static_cast<float>(-P(2, 3))};
 }
 
-SL_SIMD_CLONES
-void planeRow(const float* __restrict rays, const float* __restrict coord,
+SL_SIMD_INLINE void planeRowBody(const float* __restrict rays, const float* __restrict coord,
               const uchar* __restrict mask, int n, PlaneCoeffs k, float zmin, float zmax,
               float* __restrict out) {
     for (int x = 0; x < n; ++x) {
@@ -56,12 +55,12 @@ void planeRow(const float* __restrict rays, const float* __restrict coord,
         out[3 * x + 2] = ok ? z : kNaN;
     }
 }
+SL_SIMD_DISPATCH(void, planeRow, (const float* rays, const float* coord, const uchar* mask, int n, PlaneCoeffs k, float zmin, float zmax, float* out), (rays, coord, mask, n, k, zmin, zmax, out))
 
 // Both directions: lambda minimising the squared distances of X = lambda*d to the two planes.
 // The distance of the solution to either plane, converted to projector pixels, measures how
 // far (up, vp) lies from the pixel's epipolar line; beyond maxEpipolar the point is rejected.
-SL_SIMD_CLONES
-void twoPlaneRow(const float* __restrict rays, const float* __restrict up,
+SL_SIMD_INLINE void twoPlaneRowBody(const float* __restrict rays, const float* __restrict up,
                  const float* __restrict vp, const uchar* __restrict mask, int n, PlaneCoeffs u,
                  PlaneCoeffs v, float fp, float maxEpipolar, float zmin, float zmax,
                  float* __restrict out) {
@@ -89,6 +88,7 @@ void twoPlaneRow(const float* __restrict rays, const float* __restrict up,
         out[3 * x + 2] = ok ? z : kNaN;
     }
 }
+SL_SIMD_DISPATCH(void, twoPlaneRow, (const float* rays, const float* up, const float* vp, const uchar* mask, int n, PlaneCoeffs u, PlaneCoeffs v, float fp, float maxEpipolar, float zmin, float zmax, float* out), (rays, up, vp, mask, n, u, v, fp, maxEpipolar, zmin, zmax, out))
 
 // Undistorts one normalised projector point by fixed-point iteration (Brown model).
 cv::Point2d undistortNormalised(cv::Point2d d, const cv::Vec<double, 5>& k) {
@@ -126,7 +126,7 @@ struct ProjectorModel {
 // The pass count is a template parameter so that the pixel loop is the innermost loop and
 // gets vectorised.
 template <int kPasses>
-SL_SIMD_CLONES void refineUpRow(int n, const float* __restrict dx, const float* __restrict dy,
+SL_SIMD_INLINE void refineUpRowT(int n, const float* __restrict dx, const float* __restrict dy,
                                 const float* __restrict up, float* __restrict z,
                                 ProjectorModel m, PlaneCoeffs k) {
     for (int i = 0; i < n; ++i) {
@@ -161,6 +161,18 @@ SL_SIMD_CLONES void refineUpRow(int n, const float* __restrict dx, const float* 
         z[i] = zi;
     }
 }
+SL_SIMD_INLINE void refineUpRowBody(int passes, int n, const float* dx, const float* dy, const float* up, float* z,
+                                    const ProjectorModel& m, const PlaneCoeffs& k) {
+    switch (passes) {
+        case 1: return refineUpRowT<1>(n, dx, dy, up, z, m, k);
+        case 2: return refineUpRowT<2>(n, dx, dy, up, z, m, k);
+        default: return refineUpRowT<3>(n, dx, dy, up, z, m, k);
+    }
+}
+SL_SIMD_DISPATCH(void, refineUpRow,
+                 (int passes, int n, const float* dx, const float* dy, const float* up, float* z,
+                  const ProjectorModel& m, const PlaneCoeffs& k),
+                 (passes, n, dx, dy, up, z, m, k))
 
 }  // namespace
 
@@ -272,10 +284,9 @@ void Triangulator::Impl::correctUpRow(int y, const float* up, float* out,
             z.push_back(out[3 * x + 2]);
         }
     const int n = static_cast<int>(idx.size());
-    switch (std::clamp(opt.projectorDistortionIterations, 1, 3)) {
-        case 1: refineUpRow<1>(n, dx.data(), dy.data(), u.data(), z.data(), model, planeU); break;
-        case 2: refineUpRow<2>(n, dx.data(), dy.data(), u.data(), z.data(), model, planeU); break;
-        default: refineUpRow<3>(n, dx.data(), dy.data(), u.data(), z.data(), model, planeU); break;
+    {
+        const int passes = std::clamp(opt.projectorDistortionIterations, 1, 3);
+        refineUpRow(passes, n, dx.data(), dy.data(), u.data(), z.data(), model, planeU);
     }
     for (size_t i = 0; i < idx.size(); ++i) {
         const int x = idx[i];

@@ -1,0 +1,124 @@
+// Every kernel is built for several instruction sets (util/simd_dispatch.h); whichever the CPU
+// picks, the decoded maps must be the same. Each codec decodes the same noisy frames at every
+// level this CPU supports and the results are compared with the baseline build's.
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "codec_test_util.h"
+#include "core/codec/codec.h"
+#include "core/codec/phase_kernels.h"
+#include "core/util/simd_dispatch.h"
+
+namespace sl::test {
+namespace {
+
+// Restores the start-up level when a test ends.
+struct LevelGuard {
+    simd::Level saved = simd::maxLevel();
+    ~LevelGuard() { simd::setMaxLevel(saved); }
+};
+
+std::vector<simd::Level> levels() {
+    std::vector<simd::Level> l{simd::Level::Baseline};
+    if (simd::cpuLevel() >= simd::Level::Avx2) l.push_back(simd::Level::Avx2);
+    if (simd::cpuLevel() >= simd::Level::Avx512) l.push_back(simd::Level::Avx512);
+    return l;
+}
+
+TEST(SimdLevels, SetMaxLevelIsClampedToTheCpu) {
+    LevelGuard g;
+    simd::setMaxLevel(simd::Level::Avx512);
+    EXPECT_EQ(simd::maxLevel(), simd::cpuLevel());
+    simd::setMaxLevel(simd::Level::Baseline);
+    EXPECT_EQ(simd::maxLevel(), simd::Level::Baseline);
+    std::printf("[ simd ] this CPU: %s\n", simd::levelName(simd::cpuLevel()));
+}
+
+// The fused group kernel against a double-precision reference, for the specialised sizes and
+// for the generic path, at every level.
+TEST(SimdLevels, FusedPhaseGroupMatchesTheReferenceAtEveryLevel) {
+    LevelGuard g;
+    const int n = 1001;  // not a multiple of any vector width: the loop tails run too
+    for (int N : {3, 4, 5, 6, 7, 8, 9, 12, 16}) {
+        const kernels::StepWeights w = kernels::StepWeights::uniform(N);
+        std::vector<std::vector<uchar>> f(N, std::vector<uchar>(n));
+        std::vector<double> truePhase(n);
+        for (int i = 0; i < n; ++i) {
+            truePhase[i] = 2 * CV_PI * i / n;
+            for (int k = 0; k < N; ++k) {
+                const double v = 120 + 100 * std::cos(truePhase[i] - 2 * CV_PI * k / N) + (i % 7 == 0 ? 34 : 0);
+                f[k][i] = static_cast<uchar>(std::min(255.0, std::lround(v) * 1.0));
+            }
+        }
+        std::vector<const uchar*> rows(N);
+        for (int k = 0; k < N; ++k) rows[k] = f[k].data();
+        for (simd::Level level : levels()) {
+            simd::setMaxLevel(level);
+            std::vector<float> phase(n), amp(n), mean(n);
+            std::vector<uchar> mx(n, 0);
+            kernels::phaseGroupRow(rows.data(), w, n, phase.data(), amp.data(), mean.data(), mx.data());
+            double worstPhase = 0, worstAmp = 0, worstMean = 0;
+            int badMax = 0;
+            for (int i = 0; i < n; ++i) {
+                double S = 0, C = 0, M = 0;
+                int peak = 0;
+                for (int k = 0; k < N; ++k) {
+                    const double d = 2 * CV_PI * k / N;
+                    S += f[k][i] * std::sin(d) * 2.0 / N;
+                    C += f[k][i] * std::cos(d) * 2.0 / N;
+                    M += f[k][i] / double(N);
+                    peak = std::max<int>(peak, f[k][i]);
+                }
+                double ref = std::atan2(S, C);
+                if (ref < 0) ref += 2 * CV_PI;
+                double dp = std::abs(phase[i] - ref);
+                worstPhase = std::max(worstPhase, std::min(dp, 2 * CV_PI - dp));
+                worstAmp = std::max(worstAmp, std::abs(amp[i] - std::hypot(S, C)));
+                worstMean = std::max(worstMean, std::abs(mean[i] - M));
+                badMax += mx[i] != peak;
+            }
+            EXPECT_LT(worstPhase, 3e-5) << N << " steps, " << simd::levelName(level);
+            EXPECT_LT(worstAmp, 1e-3) << N << " steps, " << simd::levelName(level);
+            EXPECT_LT(worstMean, 1e-3) << N << " steps, " << simd::levelName(level);
+            EXPECT_EQ(badMax, 0) << N << " steps, " << simd::levelName(level);
+        }
+    }
+}
+
+// Whole decoders: same frames, every level. Coordinates agree to 1e-3 projector px (FMA
+// contraction changes the last bits of the sums), masks on all but a few threshold-edge
+// pixels.
+TEST(SimdLevels, EveryCodecDecodesTheSameAtEveryLevel) {
+    if (levels().size() < 2) GTEST_SKIP() << "this CPU runs the baseline build only";
+    LevelGuard g;
+    const SyntheticView view = planeView(320, 240);
+    Radiometry rad;
+    rad.noiseSigma = 1.5;
+    for (const std::string& name : CodecRegistry::instance().names()) {
+        const CodecParams params{912, 570, CodecDir::Horizontal};
+        if (!CodecRegistry::instance().find(name)->supports(CodecDir::Horizontal)) continue;
+        auto enc = CodecRegistry::instance().createEncoder(name, params);
+        auto dec = CodecRegistry::instance().createDecoder(name, params);
+        const FrameSequence frames = renderFrames(*enc, view, rad);
+        simd::setMaxLevel(simd::Level::Baseline);
+        const DecodedMaps ref = dec->decode(frames);
+        for (simd::Level level : levels()) {
+            if (level == simd::Level::Baseline) continue;
+            simd::setMaxLevel(level);
+            const DecodedMaps got = dec->decode(frames);
+            cv::Mat both = ref.mask & got.mask, differ;
+            cv::bitwise_xor(ref.mask, got.mask, differ);
+            const double total = double(view.u.total());
+            EXPECT_LE(cv::countNonZero(differ) / total, 1e-3) << name << ", " << simd::levelName(level);
+            cv::Mat d = cv::abs(ref.up - got.up);
+            double worst = 0;
+            cv::minMaxLoc(d, nullptr, &worst, nullptr, nullptr, both);
+            EXPECT_LT(worst, 1e-3) << name << ", " << simd::levelName(level) << ": up differs by " << worst << " px";
+        }
+    }
+}
+
+}  // namespace
+}  // namespace sl::test
