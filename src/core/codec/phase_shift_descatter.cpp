@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <type_traits>
 #include <vector>
 
 #include "core/codec/phase_chain.h"
@@ -43,12 +42,11 @@ inline float rnd(float x) {
     return (x + magic) - magic;
 }
 
-// acos on [-1, 1], branch-free (Abramowitz & Stegun 4.4.46, |error| < 2e-8 in exact arithmetic,
-// ~1e-5 rad in float next to ±1, where the decoder masks anyway).
+// acos on [-1, 1], branch-free (Abramowitz & Stegun 4.4.45: |error| <= 6.8e-5 rad, which moves
+// the coordinate by at most 6.8e-5/4π of a period, ~6e-4 px here).
 inline float acosp(float x) {
     const float ax = std::fabs(x);
-    const float p = ((((((-0.0012624911f * ax + 0.0066700901f) * ax - 0.0170881256f) * ax + 0.0308918810f) * ax -
-                        0.0501743046f) * ax + 0.0889789874f) * ax - 0.2145988016f) * ax + 1.5707963050f;
+    const float p = ((-0.0187293f * ax + 0.0742610f) * ax - 0.2121144f) * ax + 1.5707288f;
     const float r = std::sqrt(1.f - ax) * p;
     return x < 0.f ? kernels::kPi - r : r;
 }
@@ -96,9 +94,10 @@ public:
             const double w = de > 0 ? std::min(1.0, std::max(0.0, (e - est[j]) / de)) : 0.0;
             phase_[b] = static_cast<float>(th[j] + w * (th[j + 1] - th[j]));  // unwrapped: lerp-safe
         }
+        // The response table is the forward grid's response, every third sample.
         resp_.resize(kRespBins + 1);
-        for (int b = 0; b <= kRespBins; ++b)
-            resp_[b] = static_cast<float>(std::pow(0.5 + 0.5 * std::cos(2 * CV_PI * b / kRespBins), gamma));
+        for (int b = 0; b < kRespBins; ++b) resp_[b] = static_cast<float>(T[3 * b]);
+        resp_[kRespBins] = resp_[0];
         inv_.resize(kInvBins + 1);
         for (int b = 0; b <= kInvBins; ++b) inv_[b] = static_cast<float>(std::pow(double(b) / kInvBins, 1.0 / gamma));
     }
@@ -128,7 +127,7 @@ public:
     }
 
 private:
-    static constexpr int kPhaseBins = 1024, kRespBins = 1024, kInvBins = 4096;
+    static constexpr int kPhaseBins = 1024, kRespBins = kPhaseBins, kInvBins = 4096;
     bool linear_;
     std::vector<float> phase_, resp_, inv_;
 };
@@ -188,48 +187,56 @@ double estimateGamma(const cv::Mat* frames, int first) {
     return best < 0.5 * r1 ? bestG / 10.0 : 1.0;
 }
 
-// --- Row kernels (branch-free; compiled for AVX2 + FMA and for baseline x86-64) ---
+// --- Row kernels: branch-free loops over float rows (uchar only in the light conversion
+// passes, so the heavy loops run eight pixels per AVX2 vector without spilling). Each is
+// compiled for AVX2 + FMA and for baseline x86-64; the choice is made once at run time. ---
+#define SL_AI inline __attribute__((always_inline))
 
-// Single axis. z = cue coordinate in periods; P = −φ/2π (φ: standard 3-step phase of the fine
-// frames, which measures −(a + b)); A = acos(cos(a − b))/2π. Candidates for a/2π are
-// ½(P ± A) + m/2 (m integer): per sign the one nearest to z is z + δ, δ in [−¼, ¼], and the
-// other sign's distance is the second best (the m ± 1 candidates are at least ¼ away).
-template <typename T>
-inline __attribute__((always_inline)) void singleRowBody(const T* __restrict f0, const T* __restrict f1,
-                                                         const T* __restrict f2, const T* __restrict c0,
-                                                         const T* __restrict c1, const T* __restrict c2,
-                                                         const uchar* __restrict peak, int n, float p,
-                                                         float* __restrict tP, float* __restrict tZ,
-                                                         float* __restrict tX, float* __restrict tG,
-                                                         float* __restrict u, uchar* __restrict m,
-                                                         uchar* __restrict sh) {
-    const float zScale = float(E::kPeriods) * kInvTwoPi;
-    const float maxBest = 0.6f * kInvTwoPi, minGap = 0.25f * kInvTwoPi;
-    // Pass 1: the two 3-step phases, amplitudes and cos(a − b) (two short loops keep the
-    // register pressure low enough for the vectorised code not to spill).
+// Six uchar rows to float, and their per-pixel maximum.
+SL_AI void toFloat6Body(const uchar* __restrict a0, const uchar* __restrict a1, const uchar* __restrict a2,
+                        const uchar* __restrict a3, const uchar* __restrict a4, const uchar* __restrict a5,
+                        int n, float* __restrict o0, float* __restrict o1, float* __restrict o2,
+                        float* __restrict o3, float* __restrict o4, float* __restrict o5,
+                        float* __restrict peak) {
+    for (int x = 0; x < n; ++x) {
+        o0[x] = a0[x], o1[x] = a1[x], o2[x] = a2[x], o3[x] = a3[x], o4[x] = a4[x], o5[x] = a5[x];
+        const uchar m1 = a0[x] > a1[x] ? a0[x] : a1[x], m2 = a2[x] > a3[x] ? a2[x] : a3[x];
+        const uchar m3 = a4[x] > a5[x] ? a4[x] : a5[x], m12 = m1 > m2 ? m1 : m2;
+        peak[x] = m12 > m3 ? m12 : m3;
+    }
+}
+
+// One 6-frame block: P = −φ/2π of the fine frames (φ measures −(a + b)), the cue coordinate
+// scaled by `cueScale` per radian, the fine and cue amplitudes and the mean difference of
+// the fine and cue frames.
+SL_AI void blockBody(const float* __restrict v, int n, float cueScale, float* __restrict P,
+                     float* __restrict cue, float* __restrict B, float* __restrict Bc,
+                     float* __restrict dm) {
+    const float *f0 = v, *f1 = v + n, *f2 = v + 2 * n, *c0 = v + 3 * n, *c1 = v + 4 * n, *c2 = v + 5 * n;
     for (int x = 0; x < n; ++x) {
         const float F0 = f0[x], F1 = f1[x], F2 = f2[x], C0 = c0[x], C1 = c1[x], C2 = c2[x];
-        float pk;
-        if constexpr (std::is_same_v<T, uchar>) {
-            pk = std::max(std::max(std::max(F0, F1), std::max(F2, C0)), std::max(C1, C2));
-        } else {
-            pk = peak[x];
-        }
         const float S = kInvSqrt3 * (F1 - F2), C = (2 * F0 - F1 - F2) * (1.f / 3);
         const float Sc = kInvSqrt3 * (C1 - C2), Cc = (2 * C0 - C1 - C2) * (1.f / 3);
-        const float Bc = std::sqrt(Sc * Sc + Cc * Cc);
-        const float dm = ((F0 + F1 + F2) - (C0 + C1 + C2)) * (1.f / 3);
-        tP[x] = -kernels::atan2p(S, C) * kInvTwoPi;
-        tZ[x] = kernels::atan2p(Sc, Cc) * zScale;
-        // A pixel without cue amplitude gets a huge |x| and is masked.
-        tX[x] = 2.f * dm / std::max(Bc, 1e-20f);
-        const float sv = 3.f * std::sqrt(S * S + C * C);
-        sh[x] = static_cast<uchar>(sv > 255.f ? 255.f : sv + 0.5f);
-        tG[x] = std::min(sv - 25.f, 255.f - pk);  // 3B > 25, no clipped sample
+        P[x] = -kernels::atan2p(S, C) * kInvTwoPi;
+        cue[x] = kernels::atan2p(Sc, Cc) * cueScale;
+        B[x] = std::sqrt(S * S + C * C);
+        Bc[x] = std::sqrt(Sc * Sc + Cc * Cc);
+        dm[x] = ((F0 + F1 + F2) - (C0 + C1 + C2)) * (1.f / 3);
     }
-    // Pass 2: candidates and tests.
+}
+
+// Single axis. z = cue coordinate in periods; A = acos(cos(a − b))/2π with cos(a − b) =
+// 2·dm/Bc. Candidates for a/2π are ½(P ± A) + m/2 (m integer): per sign the one nearest to z
+// is z + δ, δ in [−¼, ¼], and the other sign's distance is the second best (the m ± 1
+// candidates are at least ¼ away). Writes the coordinate and the mask margin g (> 0: valid).
+SL_AI void chooseBody(const float* __restrict Pp, const float* __restrict zp, const float* __restrict Bp,
+                      const float* __restrict Bcp, const float* __restrict dmp, const float* __restrict pk,
+                      int n, float p, float* __restrict u, float* __restrict g) {
+    const float maxBest = 0.6f * kInvTwoPi, minGap = 0.25f * kInvTwoPi;
     for (int x = 0; x < n; ++x) {
-        const float P = tP[x], z = tZ[x], xr = tX[x];
+        const float P = Pp[x], z = zp[x];
+        // A pixel without cue amplitude gets a huge |x| and is masked.
+        const float xr = 2.f * dmp[x] / std::max(Bcp[x], 1e-20f);
         const float xc = xr < -1.f ? -1.f : (xr > 1.f ? 1.f : xr);
         const float A = acosp(xc) * kInvTwoPi;
         const float hm = 0.5f * (P - A) - z, hp = 0.5f * (P + A) - z;
@@ -239,14 +246,13 @@ inline __attribute__((always_inline)) void singleRowBody(const T* __restrict f0,
         const float best = std::min(am, ap), second = std::max(am, ap);
         const float coord = z + (am <= ap ? dMinus : dPlus);
         u[x] = coord * p;
-        // Every test as a margin that must be positive; one comparison of their minimum keeps
-        // the loop vectorisable: sin α > 0.15, best < 0.6 rad, second > best + 0.25 rad,
-        // 0 <= coordinate < L, |x| < 1.2 (and pass 1's).
+        // Every test as a margin that must be positive: 3B > 25, no clipped sample,
+        // sin α > 0.15, best < 0.6 rad, second > best + 0.25 rad, 0 <= coordinate < L, |x| < 1.2.
+        const float g1 = std::min(3.f * Bp[x] - 25.f, 255.f - pk[x]);
         const float g2 = std::min(0.9775f - xc * xc, maxBest - best);
         const float g3 = std::min(second - best - minGap, coord + 1e-6f);
         const float g4 = std::min(float(E::kPeriods) - coord, 1.2f - std::fabs(xr));
-        const float g = std::min(std::min(tG[x], g2), std::min(g3, g4));
-        m[x] = static_cast<uchar>(g > 0.f ? 255.f : 0.f);
+        g[x] = std::min(std::min(g1, g2), std::min(g3, g4));
     }
 }
 
@@ -256,82 +262,64 @@ struct BothConsts {
 
 // Both directions: the two fine phases give nh = c/ph + r/Q and nv = c/Q + r/pv (periods);
 // the periods are chosen with the cues, then the 2x2 system is solved exactly.
-template <typename T>
-inline __attribute__((always_inline)) void bothRowBody(const T* __restrict h0, const T* __restrict h1,
-                                                       const T* __restrict h2, const T* __restrict h3,
-                                                       const T* __restrict h4, const T* __restrict h5,
-                                                       const T* __restrict v0, const T* __restrict v1,
-                                                       const T* __restrict v2, const T* __restrict v3,
-                                                       const T* __restrict v4, const T* __restrict v5,
-                                                       const uchar* __restrict pkh, const uchar* __restrict pkv,
-                                                       int n, const BothConsts& k, float* __restrict up,
-                                                       float* __restrict vp, uchar* __restrict m,
-                                                       uchar* __restrict sh) {
+SL_AI void solveBody(const float* __restrict fhp, const float* __restrict c0p, const float* __restrict Bh,
+                     const float* __restrict pkh, const float* __restrict fvp, const float* __restrict r0p,
+                     const float* __restrict Bv, const float* __restrict pkv, int n, const BothConsts& k,
+                     float* __restrict up, float* __restrict vp, float* __restrict g) {
     const float W = k.W, H = k.H, qh = 0.25f * k.ph, qv = 0.25f * k.pv;
     const float a11 = k.a11, a12 = k.a12, a21 = k.a21, a22 = k.a22;
     const float i11 = k.i11, i12 = k.i12, i21 = k.i21, i22 = k.i22;
     for (int x = 0; x < n; ++x) {
-        float peakH, peakV;
-        if constexpr (std::is_same_v<T, uchar>) {
-            const uchar a = h0[x] > h1[x] ? h0[x] : h1[x], b = h2[x] > h3[x] ? h2[x] : h3[x];
-            const uchar c = h4[x] > h5[x] ? h4[x] : h5[x], ab = a > b ? a : b;
-            peakH = ab > c ? ab : c;
-            const uchar d = v0[x] > v1[x] ? v0[x] : v1[x], e = v2[x] > v3[x] ? v2[x] : v3[x];
-            const uchar f = v4[x] > v5[x] ? v4[x] : v5[x], de = d > e ? d : e;
-            peakV = de > f ? de : f;
-        } else {
-            peakH = pkh[x];
-            peakV = pkv[x];
-        }
-        const float H0 = h0[x], H1 = h1[x], H2 = h2[x], H3 = h3[x], H4 = h4[x], H5 = h5[x];
-        const float V0 = v0[x], V1 = v1[x], V2 = v2[x], V3 = v3[x], V4 = v4[x], V5 = v5[x];
-        const float Sh = kInvSqrt3 * (H1 - H2), Ch = (2 * H0 - H1 - H2) * (1.f / 3);
-        const float Sv = kInvSqrt3 * (V1 - V2), Cv = (2 * V0 - V1 - V2) * (1.f / 3);
-        const float Bh2 = Sh * Sh + Ch * Ch, Bv2 = Sv * Sv + Cv * Cv;
-        const float fh = -kernels::atan2p(Sh, Ch) * kInvTwoPi, fv = -kernels::atan2p(Sv, Cv) * kInvTwoPi;
-        const float c0 = kernels::atan2p(kInvSqrt3 * (H4 - H5), (2 * H3 - H4 - H5) * (1.f / 3)) * (W * kInvTwoPi);
-        const float r0 = kernels::atan2p(kInvSqrt3 * (V4 - V5), (2 * V3 - V4 - V5) * (1.f / 3)) * (H * kInvTwoPi);
+        const float fh = fhp[x], fv = fvp[x], c0 = c0p[x], r0 = r0p[x];
         const float nh = fh + rnd(c0 * a11 + r0 * a12 - fh);
         const float nv = fv + rnd(r0 * a22 + c0 * a21 - fv);
         const float c = i11 * nh + i12 * nv, r = i21 * nh + i22 * nv;
         up[x] = c;
         vp[x] = r;
-        const float sv = 3.f * std::sqrt(Bh2);
-        sh[x] = static_cast<uchar>(sv > 255.f ? 255.f : sv + 0.5f);
-        // 3B > 25 on both blocks, i.e. 9B² > 625.
-        const bool ok = (9.f * Bh2 > 625.f) & (9.f * Bv2 > 625.f) & (peakH < 255.f) & (peakV < 255.f) &
-                        (std::fabs(c - c0) < qh) & (std::fabs(r - r0) < qv) & (c > -0.5f) & (c < W) &
-                        (r > -0.5f) & (r < H);
-        m[x] = ok ? 255 : 0;
+        // Margins: 3B > 25 on both blocks, no clipped sample, |c − c0| < ph/4, |r − r0| < pv/4,
+        // −0.5 < c < W, −0.5 < r < H.
+        const float g1 = std::min(3.f * std::min(Bh[x], Bv[x]) - 25.f, 255.f - std::max(pkh[x], pkv[x]));
+        const float g2 = std::min(qh - std::fabs(c - c0), qv - std::fabs(r - r0));
+        const float g3 = std::min(std::min(c + 0.5f, W - c), std::min(r + 0.5f, H - r));
+        g[x] = std::min(g1, std::min(g2, g3));
     }
 }
 
-#define SL_SINGLE_ARGS(T)                                                                          \
-    const T *__restrict f0, const T *__restrict f1, const T *__restrict f2, const T *__restrict c0, \
-        const T *__restrict c1, const T *__restrict c2, const uchar *__restrict peak, int n, float p,  \
-        float *__restrict tP, float *__restrict tZ, float *__restrict tX, float *__restrict tG,         \
-        float *__restrict u, uchar *__restrict m, uchar *__restrict sh
-#define SL_SINGLE_CALL f0, f1, f2, c0, c1, c2, peak, n, p, tP, tZ, tX, tG, u, m, sh
-#define SL_BOTH_ARGS(T)                                                                             \
-    const T *__restrict h0, const T *__restrict h1, const T *__restrict h2, const T *__restrict h3,  \
-        const T *__restrict h4, const T *__restrict h5, const T *__restrict v0, const T *__restrict v1, \
-        const T *__restrict v2, const T *__restrict v3, const T *__restrict v4, const T *__restrict v5, \
-        const uchar *__restrict pkh, const uchar *__restrict pkv, int n, const BothConsts &k,         \
-        float *__restrict up, float *__restrict vp, uchar *__restrict m, uchar *__restrict sh
-#define SL_BOTH_CALL h0, h1, h2, h3, h4, h5, v0, v1, v2, v3, v4, v5, pkh, pkv, n, k, up, vp, m, sh
+// mask = 255 where the margin is positive; shading = sat8(3B).
+SL_AI void finishBody(const float* __restrict g, const float* __restrict B, int n, uchar* __restrict m,
+                      uchar* __restrict sh) {
+    for (int x = 0; x < n; ++x) {
+        m[x] = static_cast<uchar>(g[x] > 0.f ? 255.f : 0.f);
+        const float s = 3.f * B[x];
+        sh[x] = static_cast<uchar>(s > 255.f ? 255.f : s + 0.5f);
+    }
+}
+
+#define SL_TOF_ARGS                                                                               \
+    (const uchar* __restrict a0, const uchar* __restrict a1, const uchar* __restrict a2,            \
+     const uchar* __restrict a3, const uchar* __restrict a4, const uchar* __restrict a5, int n,     \
+     float* __restrict o0, float* __restrict o1, float* __restrict o2, float* __restrict o3,        \
+     float* __restrict o4, float* __restrict o5, float* __restrict peak)
+#define SL_TOF_CALL (a0, a1, a2, a3, a4, a5, n, o0, o1, o2, o3, o4, o5, peak)
+#define SL_BLOCK_ARGS                                                                              \
+    (const float* __restrict v, int n, float cueScale, float* __restrict P, float* __restrict cue, \
+     float* __restrict B, float* __restrict Bc, float* __restrict dm)
+#define SL_BLOCK_CALL (v, n, cueScale, P, cue, B, Bc, dm)
+#define SL_CHOOSE_ARGS                                                                                   \
+    (const float* __restrict Pp, const float* __restrict zp, const float* __restrict Bp,                  \
+     const float* __restrict Bcp, const float* __restrict dmp, const float* __restrict pk, int n, float p, \
+     float* __restrict u, float* __restrict g)
+#define SL_CHOOSE_CALL (Pp, zp, Bp, Bcp, dmp, pk, n, p, u, g)
+#define SL_SOLVE_ARGS                                                                                    \
+    (const float* __restrict fhp, const float* __restrict c0p, const float* __restrict Bh,                \
+     const float* __restrict pkh, const float* __restrict fvp, const float* __restrict r0p,               \
+     const float* __restrict Bv, const float* __restrict pkv, int n, const BothConsts& k,                 \
+     float* __restrict up, float* __restrict vp, float* __restrict g)
+#define SL_SOLVE_CALL (fhp, c0p, Bh, pkh, fvp, r0p, Bv, pkv, n, k, up, vp, g)
+#define SL_FINISH_ARGS (const float* __restrict g, const float* __restrict B, int n, uchar* __restrict m, uchar* __restrict sh)
+#define SL_FINISH_CALL (g, B, n, m, sh)
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#pragma GCC push_options
-#pragma GCC optimize("fp-contract=fast")
-template <typename T>
-__attribute__((target("avx2,fma"))) void singleRowAvx2(SL_SINGLE_ARGS(T)) {
-    singleRowBody<T>(SL_SINGLE_CALL);
-}
-template <typename T>
-__attribute__((target("avx2,fma"))) void bothRowAvx2(SL_BOTH_ARGS(T)) {
-    bothRowBody<T>(SL_BOTH_CALL);
-}
-#pragma GCC pop_options
 bool haveAvx2() {
     static const bool yes = [] {
         __builtin_cpu_init();
@@ -339,32 +327,43 @@ bool haveAvx2() {
     }();
     return yes;
 }
-template <typename T>
-void singleRow(SL_SINGLE_ARGS(T)) {
-    if (haveAvx2()) singleRowAvx2<T>(SL_SINGLE_CALL);
-    else singleRowBody<T>(SL_SINGLE_CALL);
-}
-template <typename T>
-void bothRow(SL_BOTH_ARGS(T)) {
-    if (haveAvx2()) bothRowAvx2<T>(SL_BOTH_CALL);
-    else bothRowBody<T>(SL_BOTH_CALL);
-}
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=fast")
+#define SL_AVX2_VARIANT(name, ARGS, CALL) \
+    __attribute__((target("avx2,fma"))) void name##Avx2 ARGS { name##Body CALL; }
+SL_AVX2_VARIANT(toFloat6, SL_TOF_ARGS, SL_TOF_CALL)
+SL_AVX2_VARIANT(block, SL_BLOCK_ARGS, SL_BLOCK_CALL)
+SL_AVX2_VARIANT(choose, SL_CHOOSE_ARGS, SL_CHOOSE_CALL)
+SL_AVX2_VARIANT(solve, SL_SOLVE_ARGS, SL_SOLVE_CALL)
+SL_AVX2_VARIANT(finish, SL_FINISH_ARGS, SL_FINISH_CALL)
+#pragma GCC pop_options
+#define SL_DISPATCHED(name, ARGS, CALL) \
+    void name ARGS {                    \
+        if (haveAvx2())                 \
+            name##Avx2 CALL;            \
+        else                            \
+            name##Body CALL;            \
+    }
 #else
-template <typename T>
-void singleRow(SL_SINGLE_ARGS(T)) { singleRowBody<T>(SL_SINGLE_CALL); }
-template <typename T>
-void bothRow(SL_BOTH_ARGS(T)) { bothRowBody<T>(SL_BOTH_CALL); }
+#define SL_DISPATCHED(name, ARGS, CALL) \
+    void name ARGS { name##Body CALL; }
 #endif
+SL_DISPATCHED(toFloat6, SL_TOF_ARGS, SL_TOF_CALL)
+SL_DISPATCHED(block, SL_BLOCK_ARGS, SL_BLOCK_CALL)
+SL_DISPATCHED(choose, SL_CHOOSE_ARGS, SL_CHOOSE_CALL)
+SL_DISPATCHED(solve, SL_SOLVE_ARGS, SL_SOLVE_CALL)
+SL_DISPATCHED(finish, SL_FINISH_ARGS, SL_FINISH_CALL)
 
-// Linearised samples of one 6-frame block row (through a non-linear model) and their raw peak.
-void lineariseRow(const uchar* const* I, int n, const GammaModel& model, float* const* out, uchar* peak) {
+// One 6-frame block row as float samples (linearised through a non-linear model) and the
+// raw per-pixel peak.
+void loadBlockRow(const uchar* const* I, int n, const GammaModel& model, float* v, float* peak) {
+    toFloat6(I[0], I[1], I[2], I[3], I[4], I[5], n, v, v + n, v + 2 * n, v + 3 * n, v + 4 * n, v + 5 * n, peak);
+    if (model.linear()) return;
     for (int x = 0; x < n; ++x) {
-        float v[6];
-        uchar pk = 0;
-        for (int k = 0; k < 6; ++k) v[k] = I[k][x], pk = std::max(pk, I[k][x]);
-        model.linearise(v);
-        for (int k = 0; k < 6; ++k) out[k][x] = v[k];
-        peak[x] = pk;
+        float s[6];
+        for (int k = 0; k < 6; ++k) s[k] = v[static_cast<size_t>(k) * n + x];
+        model.linearise(s);
+        for (int k = 0; k < 6; ++k) v[static_cast<size_t>(k) * n + x] = s[k];
     }
 }
 }  // namespace
@@ -379,23 +378,17 @@ AxisMaps PhaseShiftDescatterDecoder::decodeAxis(const cv::Mat* frames, const Cod
     const GammaModel model(estimateGamma(frames, 0));
     const int n = size.width;
     kernels::forRows(size.height, [&](int r0, int r1) {
-        std::vector<float> buf(model.linear() ? 0 : 6 * static_cast<size_t>(n)), tmp(4 * static_cast<size_t>(n));
-        std::vector<uchar> peak(model.linear() ? 0 : n);
-        float *tP = tmp.data(), *tZ = tP + n, *tX = tZ + n, *tG = tX + n;
-        float* lin[6];
-        for (int k = 0; k < 6 && !model.linear(); ++k) lin[k] = buf.data() + static_cast<size_t>(k) * n;
+        // Per stripe: 6 sample rows, peak, P, z, B, Bc, dm, margin (~80 KB, cache-resident).
+        kernels::RowScratch s(13, n);
+        float *v = s.row(0), *peak = s.row(6), *P = s.row(7), *z = s.row(8), *B = s.row(9), *Bc = s.row(10),
+              *dm = s.row(11), *g = s.row(12);
         for (int y = r0; y < r1; ++y) {
             const uchar* I[6];
             for (int k = 0; k < 6; ++k) I[k] = frames[k].ptr<uchar>(y);
-            float* u = out.coord.ptr<float>(y);
-            uchar *m = out.mask.ptr<uchar>(y), *sh = out.shading.ptr<uchar>(y);
-            if (model.linear()) {
-                singleRow<uchar>(I[0], I[1], I[2], I[3], I[4], I[5], nullptr, n, p, tP, tZ, tX, tG, u, m, sh);
-            } else {
-                lineariseRow(I, n, model, lin, peak.data());
-                singleRow<float>(lin[0], lin[1], lin[2], lin[3], lin[4], lin[5], peak.data(), n, p, tP, tZ, tX, tG, u,
-                                 m, sh);
-            }
+            loadBlockRow(I, n, model, v, peak);
+            block(v, n, float(E::kPeriods) * kInvTwoPi, P, z, B, Bc, dm);
+            choose(P, z, B, Bc, dm, peak, n, p, out.coord.ptr<float>(y), g);
+            finish(g, B, n, out.mask.ptr<uchar>(y), out.shading.ptr<uchar>(y));
         }
     });
     return out;
@@ -422,24 +415,21 @@ DecodedMaps PhaseShiftDescatterDecoder::decode(const FrameSequence& frames) cons
     const GammaModel model(estimateGamma(&frames[0], 0));
     const int n = size.width;
     kernels::forRows(size.height, [&](int r0, int r1) {
-        std::vector<float> buf(model.linear() ? 0 : 12 * static_cast<size_t>(n));
-        std::vector<uchar> peak(model.linear() ? 0 : 2 * static_cast<size_t>(n));
-        float* lin[12];
-        for (int j = 0; j < 12 && !model.linear(); ++j) lin[j] = buf.data() + static_cast<size_t>(j) * n;
+        // Per stripe: 6 sample rows (reused per block), and per block peak, P, cue, B, Bc, dm.
+        kernels::RowScratch s(19, n);
+        float* v = s.row(0);
+        float *pkh = s.row(6), *fh = s.row(7), *c0 = s.row(8), *Bh = s.row(9), *Bch = s.row(10), *dmh = s.row(11);
+        float *pkv = s.row(12), *fv = s.row(13), *r0v = s.row(14), *Bv = s.row(15), *Bcv = s.row(16),
+              *dmv = s.row(17), *g = s.row(18);
         for (int y = r0; y < r1; ++y) {
-            const uchar* I[12];
-            for (int j = 0; j < 12; ++j) I[j] = frames[j].ptr<uchar>(y);
-            float *up = out.up.ptr<float>(y), *vp = out.vp.ptr<float>(y);
-            uchar *m = out.mask.ptr<uchar>(y), *sh = out.shading.ptr<uchar>(y);
-            if (model.linear()) {
-                bothRow<uchar>(I[0], I[1], I[2], I[3], I[4], I[5], I[6], I[7], I[8], I[9], I[10], I[11], nullptr,
-                               nullptr, n, k, up, vp, m, sh);
-            } else {
-                lineariseRow(I, n, model, lin, peak.data());
-                lineariseRow(I + 6, n, model, lin + 6, peak.data() + n);
-                bothRow<float>(lin[0], lin[1], lin[2], lin[3], lin[4], lin[5], lin[6], lin[7], lin[8], lin[9],
-                               lin[10], lin[11], peak.data(), peak.data() + n, n, k, up, vp, m, sh);
-            }
+            const uchar *Ih[6], *Iv[6];
+            for (int j = 0; j < 6; ++j) Ih[j] = frames[j].ptr<uchar>(y), Iv[j] = frames[6 + j].ptr<uchar>(y);
+            loadBlockRow(Ih, n, model, v, pkh);
+            block(v, n, float(W) * kInvTwoPi, fh, c0, Bh, Bch, dmh);
+            loadBlockRow(Iv, n, model, v, pkv);
+            block(v, n, float(H) * kInvTwoPi, fv, r0v, Bv, Bcv, dmv);
+            solve(fh, c0, Bh, pkh, fv, r0v, Bv, pkv, n, k, out.up.ptr<float>(y), out.vp.ptr<float>(y), g);
+            finish(g, Bh, n, out.mask.ptr<uchar>(y), out.shading.ptr<uchar>(y));
         }
     });
     return out;
