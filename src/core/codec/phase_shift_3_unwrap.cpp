@@ -34,7 +34,7 @@ constexpr uchar kMasked = 4, kDone = 5, kDeferred = 6;
 struct Scratch {
     std::vector<float> phase, qual;
     std::vector<uchar> state;
-    std::vector<int32_t> stack;
+    std::vector<std::vector<int32_t>> rowSeeds;
     std::vector<int32_t> deferred[4];
 };
 Scratch& scratch() {
@@ -140,7 +140,11 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         qualityRow(ph + r, ph + r - w, ph + r + w, valid + r, valid + r - w, valid + r + w, w, qual + r);
         qual[r] = qual[r + w - 1] = 0.5f;
     }
-    // Levels at mean, +1σ, +2σ of the valid pixels' quality (statistics from every 4th row).
+    // Levels at mean, +1σ, +2σ of the valid pixels' quality (statistics from every 4th row), but
+    // not below a quarter, three eighths and half of the step limit: pixels whose largest
+    // difference is that far below the limit cannot be the site of an unwrapping decision
+    // (the unwrapped result does not depend on their order), so a clean surface is not split
+    // into noise-driven fragments, which would only cost time.
     double s1 = 0, s2 = 0;
     long cnt = 0;
     for (int y = 1; y < h - 1; y += 4) {
@@ -149,9 +153,11 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
             if (valid[r + x]) s1 += qual[r + x], s2 += double(qual[r + x]) * qual[r + x], ++cnt;
     }
     const double mean = cnt ? s1 / cnt : 0.0, sd = cnt ? std::sqrt(std::max(0.0, s2 / cnt - mean * mean)) : 0.0;
+    const float t0 = std::max(float(mean), 0.25f * kMaxStep), t1 = std::max(float(mean + sd), 0.375f * kMaxStep),
+                t2 = std::max(float(mean + 2 * sd), 0.5f * kMaxStep);
     for (int y = 0; y < h; ++y) {
         const long r = static_cast<long>(y) * w;
-        levelRow(qual + r, valid + r, w, float(mean), float(mean + sd), float(mean + 2 * sd), st + r);
+        levelRow(qual + r, valid + r, w, t0, t1, t2, st + r);
     }
 
     // Seed: the best-quality valid pixel of the 16x16 block with the best mean quality (masked
@@ -203,46 +209,75 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     // Multilevel fill: level by level, every pixel reachable from the unwrapped region through
     // pixels of this or a better level is unwrapped from the neighbour that reached it first;
     // a worse pixel gets its value from that neighbour too but waits in its level's list.
-    // Within a level the order is free: a last-in-first-out stack with the horizontal
-    // neighbours pushed last walks the image row by row (serpentine), so memory is read almost
-    // sequentially. The unwrapped phase (cycles) is written over `coord`.
+    // Within a level the order is free, so the fill works on row spans (scan-line fill, as in
+    // the reference): a seed is extended left and right along its row as far as the level and
+    // the step limit allow, then the rows above and below the span are scanned and one new
+    // seed is pushed per run of reachable pixels (the rest of the run is reached by that
+    // seed's own extension). Memory is read almost sequentially. The unwrapped phase (cycles)
+    // is written over `coord`.
     float* U = coord;
     if (seed >= 0) {
-        std::vector<int32_t>& stack = sc.stack;
-        stack.clear();
+        // Seeds wait in per-row lists; rows are processed in alternating downward and upward
+        // sweeps (a seed's scans feed the rows above and below), so the fill moves through the
+        // image in memory order instead of jumping between rows, until no seed is left.
+        auto& rows = sc.rowSeeds;
+        rows.resize(h);
+        for (auto& r : rows) r.clear();
         for (auto& d : sc.deferred) d.clear();
+        long pending = 0;
         const int32_t s = static_cast<int32_t>(seed);
         U[s] = ph[s];
         st[s] = kDone;
-        stack.push_back(s);
-        const int32_t stride = w;
+        rows[s / w].push_back(s), ++pending;
         for (int level = 0; level < 4; ++level) {
             for (const int32_t j : sc.deferred[level]) {
                 st[j] = kDone;
-                stack.push_back(j);
+                rows[j / w].push_back(j), ++pending;
             }
-            while (!stack.empty()) {
-                const int32_t i = stack.back();
-                stack.pop_back();
-                const float ui = U[i], pi = ph[i];
-                auto visit = [&](int32_t j) {
-                    const uchar c = st[j];
-                    if (c > 3) return;
-                    const float d = wrapHalf(ph[j] - pi);
-                    if (std::fabs(d) > kMaxStep) return;
-                    U[j] = ui + d;
-                    if (c <= level) {
-                        st[j] = kDone;
-                        stack.push_back(j);
-                    } else {
-                        st[j] = kDeferred;
-                        sc.deferred[c].push_back(j);
-                    }
-                };
-                visit(i - stride);
-                visit(i + stride);
-                visit(i - 1);
-                visit(i + 1);
+            const int L = level;
+            // Unwraps j from its neighbour i when reachable; true when j joins this level.
+            auto reach = [&](int32_t j, int32_t i) {
+                const int c = st[j];
+                if (c > 3) return false;
+                const float d = wrapHalf(ph[j] - ph[i]);
+                if (std::fabs(d) > kMaxStep) return false;
+                U[j] = U[i] + d;
+                if (c <= L) {
+                    st[j] = kDone;
+                    return true;
+                }
+                st[j] = kDeferred;
+                sc.deferred[c].push_back(j);
+                return false;
+            };
+            // Scan of the row at offset `off` next to the span [x0, x1] (pixel indices): one
+            // new seed per run of pixels reachable from the span.
+            auto scan = [&](int32_t x0, int32_t x1, int32_t off, std::vector<int32_t>& out) {
+                bool inRun = false;
+                for (int32_t i = x0; i <= x1; ++i) {
+                    const int32_t j = i + off;
+                    const int c = st[j];
+                    if (c <= L && inRun && std::fabs(wrapHalf(ph[j] - ph[j - 1])) <= kMaxStep) continue;
+                    inRun = reach(j, i);
+                    if (inRun) out.push_back(j), ++pending;
+                }
+            };
+            auto processRow = [&](int y) {
+                std::vector<int32_t>& b = rows[y];
+                while (!b.empty()) {
+                    const int32_t sd = b.back();
+                    b.pop_back();
+                    --pending;
+                    int32_t x0 = sd, x1 = sd;
+                    while (reach(x0 - 1, x0)) --x0;
+                    while (reach(x1 + 1, x1)) ++x1;
+                    scan(x0, x1, -w, rows[y - 1]);
+                    scan(x0, x1, w, rows[y + 1]);
+                }
+            };
+            while (pending > 0) {
+                for (int y = 1; y < h - 1; ++y) processRow(y);
+                for (int y = h - 2; y >= 1 && pending > 0; --y) processRow(y);
             }
         }
     }

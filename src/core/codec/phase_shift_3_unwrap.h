@@ -4,9 +4,12 @@
 // three-dimensional shape reconstruction", Appl. Opt. 46(1), 2007).
 //
 // Quality q = largest wrapped phase difference to a 4-neighbour. Levels are q <= mean, +1σ,
-// +2σ, then the rest; within a level pixels are unwrapped breadth-first from already
-// unwrapped neighbours (jump rule: the wrapped difference, i.e. a threshold of π, not the
-// original's 0.5 rad). The fill starts at the best-quality pixel (the original took the worst),
+// +2σ, then the rest, each threshold at least a quarter, three eighths and half of the π/4 step
+// limit (a pixel that far below the limit cannot be the site of an unwrapping decision, so a
+// clean surface stays one level instead of noise-driven fragments); within a level pixels are
+// unwrapped from already unwrapped neighbours by a scan-line fill over row spans, in
+// alternating downward and upward sweeps (jump rule: the wrapped difference, i.e. a threshold
+// of π, not the original's 0.5 rad). The fill starts at the best-quality pixel (the original took the worst),
 // never crosses a neighbour pair whose wrapped difference exceeds π/4 (a depth discontinuity
 // or noise), and checks every neighbour index (the original read out of bounds). Only pixels
 // reached from the seed stay in the mask.
