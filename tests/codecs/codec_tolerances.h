@@ -25,7 +25,11 @@ inline const std::map<std::string, Tolerance>& tolerances() {
         {"PhaseShift2p1", {0.6, 2.0}},         // one period, two samples
         {"PhaseShift3Unwrap", {0.12, 0.4, 0.99}},  // 4 periods; the outer pixel ring is dropped
         {"PhaseShiftModulated", {0.05, 0.2}},
-        {"PhaseShiftMicro", {0.05, 0.2}},
+        // Micro: near u = 0 and one pitch (75 px) from it every pitch is within a few % of a
+        // whole number of periods, so neighbouring period candidates look alike; the decoder's
+        // likelihood-margin test masks that band (0.08 % of the vertical view) instead of
+        // guessing.
+        {"PhaseShiftMicro", {0.05, 0.2, 0.995}},
         {"GrayCodeInverse", {0.15, 0.55}},    // sub-pixel edges; run ends keep the integer code
         {"GrayCodePhaseShift", {0.05, 0.15}},
         {"PhaseShiftHeterodyne", {0.05, 0.15}},

@@ -26,8 +26,9 @@ struct Bound {
 const std::map<std::string, Bound>& bounds() {
     // Bounds = measured value (docs/codecs.md) + ~20 %. Target for phase codecs with temporal
     // unwrapping was 0.1 mm: GrayCodeInverse, PhaseShiftHeterodyne and PhaseShiftN reach it;
-    // NStep (0.12), GrayCodePhaseShift (0.14) are noise-limited just above it, and the 3-step
-    // codecs with 16-24 periods (2x3, Modulated, Micro) have ~0.2-0.3 % pixels off by > 1 mm.
+    // NStep (0.12), GrayCodePhaseShift (0.14) are noise-limited just above it, 2x3 has ~0.2-0.3 %
+    // pixels off by > 1 mm; Modulated (0.185) and Micro (0.15) are at their noise limits
+    // (docs/codecs.md, "Noise limits").
     static const std::map<std::string, Bound> b = {
         {"FastRatio", {40.0, 0.95}},          {"GrayCode", {0.9, 0.95}},
         {"GrayCodeInverse", {0.1, 0.95}},     {"GrayCodePhaseShift", {0.17, 0.95}},
@@ -35,7 +36,7 @@ const std::map<std::string, Bound>& bounds() {
         {"PhaseShift3", {7.2, 0.95}},         {"PhaseShift3FastWrap", {9.0, 0.95}},
         {"PhaseShift3Unwrap", {1.5, 0.95}},   {"PhaseShift4", {8.3, 0.95}},
         {"PhaseShiftDescatter", {3.8, 0.7}},  {"PhaseShiftHeterodyne", {0.08, 0.95}},
-        {"PhaseShiftMicro", {0.52, 0.95}},    {"PhaseShiftModulated", {0.22, 0.95}},
+        {"PhaseShiftMicro", {0.18, 0.95}},    {"PhaseShiftModulated", {0.22, 0.95}},
         {"PhaseShiftN", {0.115, 0.95}},       {"PhaseShiftNStep", {0.15, 0.95}},
     };
     return b;

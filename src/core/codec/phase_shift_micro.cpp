@@ -2,7 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <vector>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include "core/codec/phase_kernels.h"
 #include "core/error.h"
@@ -25,30 +31,52 @@ struct MicroTables {
     int K = 0, Kpad = 0;
     std::vector<float> T;     // [bin][i][k]: cos(2π(c0 + k p0)/p_i), 0 for padding
     std::vector<float> half;  // [bin][k]: ½ Σ_i T², +inf-like for candidates beyond the axis
+    // The likelihood score of the linear decoder (see pass B): regressors t_j of the twelve
+    // frames for candidate k, the three shifted frames' part being the same for every k.
+    std::vector<float> Ts;      // [bin][i][k]: ±T with the frame's sign (the regressor t_{3+i})
+    std::vector<float> St;      // [bin][k]: Σ_j t_j over the twelve frames
+    std::vector<float> invDen;  // [bin][k]: 1 / (Σ_j t_j² − (Σ_j t_j)²/12)
+    std::vector<float> pen;     // [bin][k]: 0, or −3e38 for padding candidates
 };
 
+// Candidate j is period k = j − 1, for k = −1 … ⌈L/p0⌉: one period beyond each end of the axis.
+// A pixel at the screen edge (or a mixed one straddling it) then matches the off-screen period
+// and is masked by the coordinate range instead of matching the nearest on-screen period, 75 px
+// off (θ0 of projector pixel 0 wraps to just below 2π).
 MicroTables makeTables(int L) {
     const double* p = PhaseShiftMicroEncoder::kPitches;
     MicroTables t;
-    t.K = static_cast<int>(std::ceil(L / p[0]));
+    t.K = static_cast<int>(std::ceil(L / p[0])) + 2;
     t.Kpad = (t.K + 7) / 8 * 8;
     if (t.Kpad > 32)
         throw CodecError("PhaseShiftMicro: axis of " + std::to_string(L) +
-                         " px needs more than 32 period candidates (at most 2400 px supported)");
+                         " px needs more than 32 period candidates (at most 2250 px supported)");
     t.T.assign(static_cast<size_t>(kBins) * 9 * t.Kpad, 0.0f);
     t.half.assign(static_cast<size_t>(kBins) * t.Kpad, 1e6f);
+    t.Ts.assign(t.T.size(), 0.0f);
+    t.St.assign(t.half.size(), 0.0f);
+    t.invDen.assign(t.half.size(), 0.0f);
+    t.pen.assign(t.half.size(), -3e38f);
+    static const double sign[9] = {-1, 1, -1, 1, -1, 1, -1, 1, -1};
     for (int b = 0; b < kBins; ++b) {
         const double c0 = (b + 0.5) * p[0] / kBins;
         for (int k = 0; k < t.K; ++k) {
-            const double c = c0 + k * p[0];
-            if (c >= L + 0.5 * p[0] / kBins) continue;
-            double h = 0;
+            const double c = c0 + (k - 1) * p[0];
+            double h = 0, st = 0;
             for (int i = 0; i < 9; ++i) {
-                const float v = static_cast<float>(std::cos(2 * CV_PI * c / p[i + 1]));
+                const double cv = std::cos(2 * CV_PI * c / p[i + 1]);
+                const float v = static_cast<float>(cv);
                 t.T[(static_cast<size_t>(b) * 9 + i) * t.Kpad + k] = v;
-                h += v * v;
+                t.Ts[(static_cast<size_t>(b) * 9 + i) * t.Kpad + k] = static_cast<float>(sign[i] * cv);
+                h += cv * cv;
+                st += sign[i] * cv;
             }
-            t.half[static_cast<size_t>(b) * t.Kpad + k] = static_cast<float>(0.5 * h);
+            const size_t bk = static_cast<size_t>(b) * t.Kpad + k;
+            t.half[bk] = static_cast<float>(0.5 * h);
+            // The shifted frames add Σ cos(θ0 + 2πj/3) = 0 and Σ cos² = 3/2.
+            t.St[bk] = static_cast<float>(st);
+            t.invDen[bk] = static_cast<float>(1.0 / (h + 1.5 - st * st / 12));
+            t.pen[bk] = 0.0f;
         }
     }
     return t;
@@ -56,10 +84,18 @@ MicroTables makeTables(int L) {
 }  // namespace
 
 namespace {
-// Scores all candidates of one pixel; returns the best index and its squared distance / 9.
-// KP is the padded candidate count (compile-time, so the loops vectorise fully).
+constexpr float kSign[9] = {-1, 1, -1, 1, -1, 1, -1, 1, -1};  // frames 3..11: φ_i = π for odd i
+constexpr float kInvSqrt3 = 0.57735026918962576f;
+// Margin of the best correspondence over the runner-up, in units of one frame's noise
+// variance σ²: with RSS_k the residual sum of squares of candidate k (see pass B), a wrong
+// candidate beats the true one by RSS_2 − RSS_1 > τ·σ² only with probability ≤ Φ(−√τ); τ = 25
+// is a 5σ test (~3·10⁻⁷ per pixel).
+constexpr float kMarginSigma2 = 25.0f;
+
+// Best and runner-up candidate of one pixel: returns the best index, D1 and D2 (sums over the
+// nine pitches). KP is the padded candidate count (compile-time, so the loops vectorise).
 template <int KP>
-inline int bestCandidate(const float* v, const float* T, const float* H, int K, float& dist) {
+inline int bestTwo(const float* v, const float* T, const float* H, float& d1, float& d2) {
     float sc[KP];
     for (int k = 0; k < KP; ++k) sc[k] = -H[k];
     for (int i = 0; i < 9; ++i) {
@@ -67,153 +103,501 @@ inline int bestCandidate(const float* v, const float* T, const float* H, int K, 
         const float* Ti = T + i * KP;
         for (int k = 0; k < KP; ++k) sc[k] += vi * Ti[k];
     }
-    // Arg-max in lanes of 8 (element-wise selects vectorise; a scalar reduction does not).
-    float m8[8];
-    int i8[8];
-    for (int j = 0; j < 8; ++j) m8[j] = sc[j], i8[j] = j;
-    for (int b = 8; b < KP; b += 8)
-        for (int j = 0; j < 8; ++j) {
-            const bool g = sc[b + j] > m8[j];
-            m8[j] = g ? sc[b + j] : m8[j];
-            i8[j] = g ? b + j : i8[j];
-        }
-    float m = m8[0];
-    int best = i8[0];
-    for (int j = 1; j < 8; ++j)
-        if (m8[j] > m) m = m8[j], best = i8[j];
-    (void)K;
+    int best = 0;
+    float m1 = sc[0], m2 = -3e38f;
+    for (int k = 1; k < KP; ++k) {
+        const float x = sc[k];
+        if (x > m1) m2 = m1, m1 = x, best = k;
+        else if (x > m2) m2 = x;
+    }
     float vv = 0;
     for (int i = 0; i < 9; ++i) vv += v[i] * v[i];
-    dist = (vv - 2.0f * m) / 9.0f;
+    d1 = vv - 2.0f * m1;
+    d2 = vv - 2.0f * m2;
     return best;
 }
+inline int bestTwoAny(const MicroTables& tab, const float* v, const float* T, const float* H,
+                      float& d1, float& d2) {
+    return tab.Kpad == 32   ? bestTwo<32>(v, T, H, d1, d2)
+           : tab.Kpad == 24 ? bestTwo<24>(v, T, H, d1, d2)
+           : tab.Kpad == 16 ? bestTwo<16>(v, T, H, d1, d2)
+                            : bestTwo<8>(v, T, H, d1, d2);
+}
+
+// Power law v^γ and its inverse as tables (linear interpolation over [0, 1]).
+struct PowTable {
+    static constexpr int kN = 1024;
+    std::vector<float> t;
+    PowTable(double e) : t(kN + 2) {
+        for (int i = 0; i <= kN + 1; ++i) t[i] = static_cast<float>(std::pow(std::min(1.0, double(i) / kN), e));
+    }
+    float operator()(float x) const {  // x in [0, 1]
+        const float f = x * kN;
+        const int i = static_cast<int>(f);
+        return t[i] + (f - i) * (t[i + 1] - t[i]);
+    }
+};
 
 // Projector response v^γ (γ ≠ 1): the 3-step phase is corrected for the response's harmonics,
 // offset A0 and gain G are fitted to the three shifted frames through v^γ, and each single
 // frame is linearised, cos = 2·((I − A0)/G)^(1/γ) − 1, before the same candidate search.
 // Returns false where the pixel cannot be evaluated.
-bool gammaPixel(const uchar* const* I, int x, float measured, double gamma,
-                const kernels::GammaPhaseCorrection& corr, const MicroTables& tab, float binScale,
-                float& theta, int& best, float& dist) {
+struct GammaModel {
+    double gamma;
+    kernels::GammaPhaseCorrection corr;
+    PowTable fwd, inv;
+    explicit GammaModel(double g) : gamma(g), corr(g), fwd(g), inv(1.0 / g) {}
+};
+bool gammaPixel(const uchar* const* I, int x, float measured, const GammaModel& gm,
+                const MicroTables& tab, float binScale, float& theta, int& best, float& d1,
+                float& d2) {
     theta = measured;
-    corr.apply(&theta, 1);
+    gm.corr.apply(&theta, 1);
     // Model values of the three shifted frames (phase shifts +2πk/3, see the encoder).
-    double s[3], ms = 0, mi = 0;
+    float s[3], ms = 0, mi = 0;
     for (int k = 0; k < 3; ++k) {
-        s[k] = std::pow(0.5 + 0.5 * std::cos(theta + 2 * CV_PI * k / 3), gamma);
+        s[k] = gm.fwd(0.5f + 0.5f * std::cos(theta + kernels::kTwoPi * k / 3));
         ms += s[k] / 3;
-        mi += I[k][x] / 3.0;
+        mi += I[k][x] / 3.0f;
     }
-    double sxx = 0, sxy = 0;
+    float sxx = 0, sxy = 0;
     for (int k = 0; k < 3; ++k) sxx += (s[k] - ms) * (s[k] - ms), sxy += (s[k] - ms) * (I[k][x] - mi);
-    if (!(sxx > 1e-6)) return false;
-    const double G = sxy / sxx, A0 = mi - G * ms;
+    if (!(sxx > 1e-6f)) return false;
+    const float G = sxy / sxx, A0 = mi - G * ms;
     if (!(G > 10)) return false;
-    static const float sign[9] = {-1, 1, -1, 1, -1, 1, -1, 1, -1};
     float v[9];
-    const double invG = 1.0 / G, invGamma = 1.0 / gamma;
+    const float invG = 1.0f / G;
     for (int i = 0; i < 9; ++i) {
-        const double w = std::min(1.0, std::max(0.0, (I[3 + i][x] - A0) * invG));
-        v[i] = sign[i] * static_cast<float>(2 * std::pow(w, invGamma) - 1);
+        const float w = std::min(1.0f, std::max(0.0f, (I[3 + i][x] - A0) * invG));
+        v[i] = kSign[i] * (2 * gm.inv(w) - 1);
     }
     int bin = static_cast<int>(theta * binScale);
     bin = bin < 0 ? 0 : (bin >= kBins ? kBins - 1 : bin);
     const float* T = tab.T.data() + static_cast<size_t>(bin) * 9 * tab.Kpad;
     const float* H = tab.half.data() + static_cast<size_t>(bin) * tab.Kpad;
-    best = tab.Kpad == 32 ? bestCandidate<32>(v, T, H, tab.K, dist)
-           : tab.Kpad == 24 ? bestCandidate<24>(v, T, H, tab.K, dist)
-           : tab.Kpad == 16 ? bestCandidate<16>(v, T, H, tab.K, dist)
-                            : bestCandidate<8>(v, T, H, tab.K, dist);
+    best = bestTwoAny(tab, v, T, H, d1, d2);
     return true;
 }
 
-// Mean match residual (capped, so that wrong matches weigh alike) over a sparse sample of
-// well-lit pixels for a trial γ.
-double sampleResidual(const cv::Mat* frames, double gamma, const MicroTables& tab,
-                      const kernels::StepWeights& w, float binScale) {
-    const kernels::GammaPhaseCorrection corr(gamma);
-    const int n = frames[0].cols;
-    std::vector<float> S(n), C(n), A(n), ph(n), B(n);
-    std::vector<uchar> mx(n);
-    double sum = 0;
-    long count = 0;
-    for (int y = 4; y < frames[0].rows; y += 16) {
-        const uchar* I[12];
-        for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(y);
-        kernels::accumulateRow(I, w, n, S.data(), C.data(), A.data(), mx.data());
-        kernels::phaseRow(S.data(), C.data(), 1.0f, n, ph.data(), B.data());
-        for (int x = 2; x < n; x += 8) {
-            uchar peak = mx[x];
-            for (int k = 3; k < 12; ++k) peak = std::max(peak, I[k][x]);
-            if (!(2 * B[x] > 20.0f) || peak == 255) continue;
-            float theta, dist;
-            int best;
-            if (!gammaPixel(I, x, ph[x], gamma, corr, tab, binScale, theta, best, dist)) continue;
-            sum += std::min(dist, 0.2f);
-            ++count;
-        }
-    }
-    return count > 50 ? sum / count : 1e9;
-}
-
-struct MicroRowArgs {
-    const uchar* const* I;
-    const float *A, *B, *phase;
-    const MicroTables* tab;
-    float binScale, p0, length;
-    float* u;
-    uchar* m;
-    const uchar* mx;
-    double gamma;
-    const kernels::GammaPhaseCorrection* corr;
+// ---- Linear-projector row passes -----------------------------------------------------------
+// Pass A (per pixel, vectorised): A, B, θ0 of the three shifted frames, the mean and the sum of
+// squares of all twelve frames, the θ0 table bin, shading sat8(2B) and validity (2B > 20, no
+// clipped sample).
+struct RowBuffers {
+    float *A, *B, *theta, *mean, *syy, *s1, *s2, *u, *y[9];
+    int *bin, *k;
+    uchar* valid;
 };
 
-SL_KERNEL_CLONES
-void microRow(const MicroRowArgs& a, int n) {
-    static const float sign[9] = {-1, 1, -1, 1, -1, 1, -1, 1, -1};
-    const MicroTables& tab = *a.tab;
+inline __attribute__((always_inline)) void microPhaseBody(const uchar* __restrict f0, const uchar* __restrict f1,
+                                                          const uchar* __restrict f2, int n, float* __restrict A,
+                                                          float* __restrict B, float* __restrict th) {
     for (int x = 0; x < n; ++x) {
-        uchar peak = a.mx[x];
-        for (int k = 3; k < 12; ++k) peak = std::max(peak, a.I[k][x]);
-        const float b = a.B[x];
-        if (!(2 * b > 20.0f) || peak == 255) {
-            a.m[x] = 0;
-            a.u[x] = 0;
-            continue;
-        }
-        if (a.corr->active()) {
-            float theta, dist;
-            int best;
-            const bool ok = gammaPixel(a.I, x, a.phase[x], a.gamma, *a.corr, tab, a.binScale, theta, best, dist);
-            const float coord = (theta / kernels::kTwoPi + best) * a.p0;
-            a.u[x] = ok ? coord : 0;
-            a.m[x] = (ok && dist < 0.1f && coord < a.length) ? 255 : 0;
-            continue;
-        }
-        float v[9];
-        const float inv = 1.0f / b;
-        for (int i = 0; i < 9; ++i) v[i] = sign[i] * (a.I[3 + i][x] - a.A[x]) * inv;
-        int bin = static_cast<int>(a.phase[x] * a.binScale);
-        bin = bin < 0 ? 0 : (bin >= kBins ? kBins - 1 : bin);
-        const float* T = tab.T.data() + static_cast<size_t>(bin) * 9 * tab.Kpad;
-        const float* H = tab.half.data() + static_cast<size_t>(bin) * tab.Kpad;
-        float dist;
-        const int best = tab.Kpad == 32 ? bestCandidate<32>(v, T, H, tab.K, dist)
-                         : tab.Kpad == 24 ? bestCandidate<24>(v, T, H, tab.K, dist)
-                         : tab.Kpad == 16 ? bestCandidate<16>(v, T, H, tab.K, dist)
-                                          : bestCandidate<8>(v, T, H, tab.K, dist);
-        const float coord = (a.phase[x] / kernels::kTwoPi + best) * a.p0;
-        a.u[x] = coord;
-        a.m[x] = (dist < 0.1f && coord < a.length) ? 255 : 0;
+        const float i0 = f0[x], i1 = f1[x], i2 = f2[x];
+        const float c = (2.0f / 3.0f) * (i0 - 0.5f * (i1 + i2)), s = kInvSqrt3 * (i2 - i1);
+        A[x] = (i0 + i1 + i2) * (1.0f / 3.0f);
+        B[x] = std::sqrt(c * c + s * s);
+        th[x] = kernels::atan2p(s, c);
     }
+}
+inline __attribute__((always_inline)) void microBinBody(const float* __restrict th, const float* __restrict B,
+                                                        const uchar* __restrict f0, const uchar* __restrict f1,
+                                                        const uchar* __restrict f2, float binScale, int n,
+                                                        int* __restrict bin, uchar* __restrict shading,
+                                                        uchar* __restrict valid) {
+    for (int x = 0; x < n; ++x) {
+        const int q = static_cast<int>(th[x] * binScale);
+        bin[x] = q < 0 ? 0 : (q >= kBins ? kBins - 1 : q);
+    }
+    for (int x = 0; x < n; ++x) {
+        const float b = B[x], sh = 2.0f * b + 0.5f;
+        shading[x] = static_cast<uchar>(sh > 255.0f ? 255.0f : sh);
+        const uchar m = std::max(std::max(f0[x], f1[x]), f2[x]);
+        valid[x] = (2.0f * b > 20.0f) & (m < 255) ? 1 : 0;
+    }
+}
+inline __attribute__((always_inline)) void microMomentBody(const uchar* __restrict f, bool first, int n,
+                                                           float* __restrict sum, float* __restrict sq,
+                                                           uchar* __restrict valid, float* __restrict copy) {
+    for (int x = 0; x < n; ++x) {
+        const float v = f[x];
+        if (copy) copy[x] = v;
+        sum[x] = (first ? 0.0f : sum[x]) + v;
+        sq[x] = (first ? 0.0f : sq[x]) + v * v;
+        valid[x] = f[x] < 255 ? valid[x] : 0;
+    }
+}
+inline __attribute__((always_inline)) void microScaleBody(float* __restrict v, float s, int n) {
+    for (int x = 0; x < n; ++x) v[x] *= s;
+}
+
+#define SL_MICRO_A_ARGS const uchar *const *I, int n, float binScale, const RowBuffers &r, uchar *__restrict shading
+#define SL_MICRO_A_CALL I, n, binScale, r, shading
+inline __attribute__((always_inline)) void microPassABody(SL_MICRO_A_ARGS) {
+    microPhaseBody(I[0], I[1], I[2], n, r.A, r.B, r.theta);
+    microBinBody(r.theta, r.B, I[0], I[1], I[2], binScale, n, r.bin, shading, r.valid);
+    for (int j = 0; j < 12; ++j) microMomentBody(I[j], j == 0, n, r.mean, r.syy, r.valid, j < 3 ? nullptr : r.y[j - 3]);
+    microScaleBody(r.mean, 1.0f / 12, n);
+}
+
+// Pass B (per pixel): the period candidate. For candidate k the model of the twelve frames is
+// I_j = A + B·t_j with known regressors t_j (cos(θ0 + 2πj/3) for the shifted frames, ±cos of the
+// candidate's column for the single frames) and A, B free: the least-squares fit leaves
+//   RSS_k = Σ(I − Ī)² − q_k²/den_k,  q_k = Σ_j I_j t_j − Ī·Σ_j t_j,  den_k = Σ t² − (Σ t)²/12,
+// so the candidate of maximum score_k = q_k·|q_k|/den_k (q_k > 0: B > 0) is the maximum-likelihood
+// one. Σ_j I_j t_j over the shifted frames is 3B/2 for every k. Writes k, score_1 and score_2 (the
+// runner-up).
+inline int bestTwoScores(const MicroTables& tab, int bin, const float* y, float mean, float s3,
+                         float& s1, float& s2) {
+    const int KP = tab.Kpad;
+    const float* T = tab.Ts.data() + static_cast<size_t>(bin) * 9 * KP;
+    const size_t o = static_cast<size_t>(bin) * KP;
+    int best = 0;
+    s1 = -3e38f, s2 = -3e38f;
+    for (int k = 0; k < KP; ++k) {
+        float q = s3 - tab.St[o + k] * mean;
+        for (int i = 0; i < 9; ++i) q += y[i] * T[i * KP + k];
+        const float sc = q * std::fabs(q) * tab.invDen[o + k] + tab.pen[o + k];
+        if (sc > s1) s2 = s1, s1 = sc, best = k;
+        else if (sc > s2) s2 = sc;
+    }
+    return best;
+}
+
+// Pass C (per pixel, vectorised): the coordinate of the chosen candidate, x0 = (θ0/2π + k)·p0,
+// refined by one Gauss–Newton step of the twelve-frame model I_j = A + B·cos(2πx/p_j + δ_j)
+// over (A, B, x) (normal equations of the linearisation, solved by Cramer's rule), then the
+// mask: valid, a residual RSS_1 < 0.9·B² (the original's mean normalised residual < 0.1),
+// margin score_1 − score_2 = RSS_2 − RSS_1 > τ·σ² with σ² = α·Ī + β (the sequence's noise
+// model), a refinement step under 2 px and the coordinate on the screen.
+struct NoiseModel {
+    float alpha = 0, beta = 1;  // one frame's variance α·I + β (DN²)
+};
+// sin and cos of 2π·t for any t (|error| < 3e-5), branch-free.
+inline __attribute__((always_inline)) void sinCos2Pi(float t, float& sn, float& cs) {
+    const float q = kernels::roundNearest(2.0f * t);  // half turns
+    const float u = kernels::kTwoPi * (t - 0.5f * q);  // [−π/2, π/2]
+    const float u2 = u * u;
+    const float sp = u * (1.0f + u2 * (-1.0f / 6 + u2 * (1.0f / 120 + u2 * (-1.0f / 5040 + u2 * (1.0f / 362880)))));
+    const float cp = 1.0f + u2 * (-0.5f + u2 * (1.0f / 24 + u2 * (-1.0f / 720 + u2 * (1.0f / 40320))));
+    const float odd = static_cast<float>(static_cast<int>(q) & 1);
+    const float sg = 1.0f - 2.0f * odd;
+    sn = sg * sp;
+    cs = sg * cp;
+}
+
+// The Gauss–Newton step on one row: u in/out; fail = 1 where the step failed. The three
+// shifted frames' part of the normal equations is known in closed form: x0 reproduces their
+// 3-step phase θ0 exactly, so with c_j = cos(θ0 + 2πj/3), g_j = −ω0·sin(θ0 + 2πj/3):
+// Σc = Σg = Σcg = 0, Σc² = 3/2, Σg² = 3ω0²/2, ΣI = 3A, ΣI·c = 3B/2, ΣI·g = 0.
+inline __attribute__((always_inline)) void microRefineBody(const float* const* y, const float* __restrict A,
+                                                           const float* __restrict B, int n, float* __restrict u,
+                                                           float* __restrict fail) {
+    const double* P = PhaseShiftMicroEncoder::kPitches;
+    float invP[10], omega[10];
+    for (int i = 0; i < 10; ++i)
+        invP[i] = static_cast<float>(1.0 / P[i]), omega[i] = static_cast<float>(2 * CV_PI / P[i]);
+    const float *__restrict h0 = y[0], *__restrict h1 = y[1], *__restrict h2 = y[2];
+    const float *__restrict h3 = y[3], *__restrict h4 = y[4], *__restrict h5 = y[5];
+    const float *__restrict h6 = y[6], *__restrict h7 = y[7], *__restrict h8 = y[8];
+    const float gg0 = 1.5f * omega[0] * omega[0];
+    for (int x = 0; x < n; ++x) {
+        const float x0 = u[x];
+        // Sums of the normal equations for the regressors (1, c_j, g_j), g_j = −ω_j·s_j.
+        float sc = 0, sg = 0, scc = 1.5f, scg = 0, sgg = gg0, sy = 3.0f * A[x], syc = 1.5f * B[x], syg = 0;
+        auto add = [&](float c, float s, float w, float yv) {
+            const float g = -w * s;
+            sc += c, sg += g, scc += c * c, scg += c * g, sgg += g * g;
+            sy += yv, syc += yv * c, syg += yv * g;
+        };
+        // Frames 3–11: ±cos(2πx/p_i).
+        const float y9[9] = {h0[x], h1[x], h2[x], h3[x], h4[x], h5[x], h6[x], h7[x], h8[x]};
+#pragma GCC unroll 9
+        for (int i = 0; i < 9; ++i) {
+            float sn, cs;
+            sinCos2Pi(x0 * invP[i + 1], sn, cs);
+            add(kSign[i] * cs, kSign[i] * sn, omega[i + 1], y9[i]);
+        }
+        // [12 sc sg; sc scc scg; sg scg sgg]·(A, B, e) = (sy, syc, syg), dx = e / B: Cramer's
+        // rule, the common determinant cancels in the ratio.
+        const float m01 = sc, m02 = sg, m11 = scc, m12 = scg, m22 = sgg;
+        const float det = 12.0f * (m11 * m22 - m12 * m12) + m01 * (m02 * m12 - m01 * m22) +
+                          m02 * (m01 * m12 - m02 * m11);
+        const float detB = 12.0f * (syc * m22 - m12 * syg) - sy * (m01 * m22 - m12 * m02) +
+                           m02 * (m01 * syg - syc * m02);
+        const float detE = 12.0f * (m11 * syg - syc * m12) - m01 * (m01 * syg - syc * m02) +
+                           sy * (m01 * m12 - m11 * m02);
+        const float dx = detE / (detB + (detB >= 0 ? 1e-20f : -1e-20f));
+        const bool ok = (det > 0) & (detB > 0) & (dx < 2.0f) & (dx > -2.0f);
+        u[x] = ok ? x0 + dx : x0;
+        fail[x] = ok ? 0.0f : 1.0f;
+    }
+}
+inline __attribute__((always_inline)) void microStartBody(const float* __restrict th, const int* __restrict kk,
+                                                          float p0, int n, float* __restrict u) {
+    const float inv2pi = 1.0f / kernels::kTwoPi;
+    for (int x = 0; x < n; ++x) u[x] = (th[x] * inv2pi + static_cast<float>(kk[x] - 1)) * p0;
+}
+inline __attribute__((always_inline)) void microMaskBody(const float* __restrict B, const float* __restrict mean,
+                                                         const float* __restrict syy, const float* __restrict s1,
+                                                         const float* __restrict s2, const uchar* __restrict valid,
+                                                         const float* __restrict u, float alpha, float beta,
+                                                         float edge, int n, float* __restrict coord,
+                                                         uchar* __restrict mask) {
+    for (int x = 0; x < n; ++x) {
+        const float b2 = B[x] * B[x];
+        const float rss = syy[x] - 12.0f * mean[x] * mean[x] - s1[x];
+        const float var = alpha * mean[x] + beta;
+        const bool ok = (valid[x] != 0) & (rss < 0.9f * b2) & (s1[x] - s2[x] > kMarginSigma2 * var) &
+                        (coord[x] == 0.0f) & (u[x] < edge) & (u[x] >= -0.5f);
+        mask[x] = ok ? 255 : 0;
+        coord[x] = ok ? u[x] : 0.0f;
+    }
+}
+
+#define SL_MICRO_C_ARGS                                                                      \
+    int n, float p0, float length, const NoiseModel &nm, const RowBuffers &r, \
+        float *__restrict coord, uchar *__restrict mask
+#define SL_MICRO_C_CALL n, p0, length, nm, r, coord, mask
+inline __attribute__((always_inline)) void microPassCBody(SL_MICRO_C_ARGS) {
+    microStartBody(r.theta, r.k, p0, n, r.u);
+    microRefineBody(r.y, r.A, r.B, n, r.u, coord);
+    microMaskBody(r.B, r.mean, r.syy, r.s1, r.s2, r.valid, r.u, nm.alpha, nm.beta, length - 0.5f, n, coord, mask);
+}
+
+void microPassBBase(const uchar* const* I, const MicroTables& tab, int n, const RowBuffers& r) {
+    for (int x = 0; x < n; ++x) {
+        if (!r.valid[x]) {
+            r.k[x] = 0, r.s1[x] = 0, r.s2[x] = 0;
+            continue;
+        }
+        float y[9];
+        for (int i = 0; i < 9; ++i) y[i] = I[3 + i][x];
+        r.k[x] = bestTwoScores(tab, r.bin[x], y, r.mean[x], 1.5f * r.B[x], r.s1[x], r.s2[x]);
+    }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=fast")
+__attribute__((target("avx2,fma"))) void microPassAAvx2(SL_MICRO_A_ARGS) { microPassABody(SL_MICRO_A_CALL); }
+__attribute__((target("avx2,fma"))) void microPassCAvx2(SL_MICRO_C_ARGS) { microPassCBody(SL_MICRO_C_CALL); }
+__attribute__((target("avx2,fma"), always_inline)) inline __m256i hmaxKey(__m256i m) {
+    __m256i t = _mm256_max_epi32(m, _mm256_permute2x128_si256(m, m, 1));
+    t = _mm256_max_epi32(t, _mm256_shuffle_epi32(t, _MM_SHUFFLE(1, 0, 3, 2)));
+    return _mm256_max_epi32(t, _mm256_shuffle_epi32(t, _MM_SHUFFLE(2, 3, 0, 1)));
+}
+inline float keyToFloat(int key) {
+    const int32_t b = key >= 0 ? key : (key ^ 0x7fffffff);
+    float f;
+    std::memcpy(&f, &b, sizeof f);
+    return f;
+}
+// Pass B with AVX2: the scores of all candidates of one pixel in KP/8 registers.
+template <int KP>
+__attribute__((target("avx2,fma"))) void microPassBAvx2T(const uchar* const*, const MicroTables& tab, int n,
+                                                         const RowBuffers& r) {
+    constexpr int R = KP / 8;
+    const __m256 absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    const __m256i lowest = _mm256_set1_epi32(INT32_MIN), low31 = _mm256_set1_epi32(0x7fffffff);
+    const __m256i clear5 = _mm256_set1_epi32(~31);
+    for (int x = 0; x < n; ++x) {
+        if (!r.valid[x]) {
+            r.k[x] = 0, r.s1[x] = 0, r.s2[x] = 0;
+            continue;
+        }
+        const size_t o = static_cast<size_t>(r.bin[x]) * KP;
+        const float* T = tab.Ts.data() + o * 9;
+        const __m256 mean = _mm256_set1_ps(r.mean[x]), s3 = _mm256_set1_ps(1.5f * r.B[x]);
+        __m256 q[R];
+        for (int j = 0; j < R; ++j) q[j] = _mm256_fnmadd_ps(_mm256_loadu_ps(tab.St.data() + o + 8 * j), mean, s3);
+        for (int i = 0; i < 9; ++i) {
+            const __m256 y = _mm256_broadcast_ss(r.y[i] + x);
+            for (int j = 0; j < R; ++j) q[j] = _mm256_fmadd_ps(y, _mm256_loadu_ps(T + i * KP + 8 * j), q[j]);
+        }
+        // Scores as order-preserving integer keys with the candidate index in the low 5 bits
+        // (2⁻¹⁸ of the score, far below the margin test's resolution): top two per lane, then
+        // across lanes, with no index search.
+        __m256i k1 = lowest, k2 = lowest;
+        for (int j = 0; j < R; ++j) {
+            const __m256 qa = _mm256_mul_ps(q[j], _mm256_and_ps(q[j], absMask));
+            const __m256 v = _mm256_fmadd_ps(qa, _mm256_loadu_ps(tab.invDen.data() + o + 8 * j),
+                                             _mm256_loadu_ps(tab.pen.data() + o + 8 * j));
+            const __m256i bits = _mm256_castps_si256(v);
+            __m256i key = _mm256_xor_si256(bits, _mm256_and_si256(_mm256_srai_epi32(bits, 31), low31));
+            key = _mm256_or_si256(_mm256_and_si256(key, clear5), _mm256_add_epi32(iota, _mm256_set1_epi32(8 * j)));
+            k2 = _mm256_max_epi32(k2, _mm256_min_epi32(k1, key));
+            k1 = _mm256_max_epi32(k1, key);
+        }
+        const __m256i best = hmaxKey(k1);
+        const __m256i rest = _mm256_blendv_epi8(k1, lowest, _mm256_cmpeq_epi32(k1, best));
+        const int b1 = _mm256_cvtsi256_si32(best);
+        const int b2 = std::max(_mm256_cvtsi256_si32(hmaxKey(rest)), _mm256_cvtsi256_si32(hmaxKey(k2)));
+        r.k[x] = b1 & 31;
+        r.s1[x] = keyToFloat(b1);
+        r.s2[x] = keyToFloat(b2);
+    }
+}
+#pragma GCC pop_options
+bool haveAvx2Fma() {
+    static const bool yes = [] {
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    }();
+    return yes;
+}
+#endif
+
+void microPassA(SL_MICRO_A_ARGS) {
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+    if (haveAvx2Fma()) return microPassAAvx2(SL_MICRO_A_CALL);
+#endif
+    microPassABody(SL_MICRO_A_CALL);
+}
+void microPassB(const uchar* const* I, const MicroTables& tab, int n, const RowBuffers& r) {
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+    if (haveAvx2Fma()) {
+        switch (tab.Kpad) {
+            case 32: return microPassBAvx2T<32>(I, tab, n, r);
+            case 24: return microPassBAvx2T<24>(I, tab, n, r);
+            case 16: return microPassBAvx2T<16>(I, tab, n, r);
+            default: return microPassBAvx2T<8>(I, tab, n, r);
+        }
+    }
+#endif
+    microPassBBase(I, tab, n, r);
+}
+void microPassC(SL_MICRO_C_ARGS) {
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+    if (haveAvx2Fma()) return microPassCAvx2(SL_MICRO_C_CALL);
+#endif
+    microPassCBody(SL_MICRO_C_CALL);
+}
+
+// Per-stripe scratch for the row passes.
+struct RowScratchMicro {
+    std::vector<float> f;
+    std::vector<int> i;
+    std::vector<uchar> u8;
+    RowBuffers r;
+    explicit RowScratchMicro(int n) : f(static_cast<size_t>(17) * n), i(static_cast<size_t>(2) * n), u8(n) {
+        float* p = f.data();
+        for (int k = 0; k < 9; ++k) r.y[k] = p + (8 + k) * n;
+        r.A = p, r.B = p + n, r.theta = p + 2 * n, r.mean = p + 3 * n, r.syy = p + 4 * n;
+        r.s1 = p + 5 * n, r.s2 = p + 6 * n, r.u = p + 7 * n;
+        r.bin = i.data(), r.k = i.data() + n;
+        r.valid = u8.data();
+    }
+};
+
+// What a sparse sample of the sequence (every 32nd row, every 16th column) tells before the
+// decode: the mean capped match residual for γ = 1 (comparable with gammaResidual) and the
+// noise model.
+struct SampleStats {
+    double residual = 1e9;
+    NoiseModel noise;
+    std::vector<cv::Point> pixels;  // the sampled well-lit, unclipped pixels
+};
+
+// Noise model from the sample: for the chosen candidate RSS_1/9 estimates one frame's variance
+// (twelve frames, three parameters; it includes model errors such as the table's phase
+// quantisation, which matter for the margin test alike). Medians of it in brightness bins
+// (medians, so that wrong or mixed matches do not count), divided by the median of χ²₉/9
+// (0.934), are fitted by a line α·Ī + β weighted by the bins' counts (shot noise makes the
+// variance grow with the brightness).
+NoiseModel fitNoise(const std::vector<std::pair<float, float>>& s) {
+    NoiseModel nm;
+    constexpr int kAB = 16;
+    std::vector<std::vector<float>> bins(kAB);
+    for (const auto& [a, r] : s) bins[std::min(kAB - 1, std::max(0, static_cast<int>(a / 16)))].push_back(r);
+    double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    std::vector<float> all;
+    for (int b = 0; b < kAB; ++b) {
+        auto& v = bins[b];
+        all.insert(all.end(), v.begin(), v.end());
+        if (v.size() < 20) continue;
+        std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+        const double med = v[v.size() / 2] / 0.934, x = 16.0 * b + 8, w = double(v.size());
+        sw += w, sx += w * x, sy += w * med, sxx += w * x * x, sxy += w * x * med;
+    }
+    double overall = 1.0;
+    if (!all.empty()) {
+        std::nth_element(all.begin(), all.begin() + all.size() / 2, all.end());
+        overall = all[all.size() / 2] / 0.934;
+    }
+    const double den = sw * sxx - sx * sx;
+    if (sw > 0 && den > 1e-9 * sw * sw) {
+        const double alpha = (sw * sxy - sx * sy) / den;
+        const double beta = (sy - alpha * sx) / sw;
+        if (alpha > 0) {
+            nm.alpha = static_cast<float>(alpha);
+            nm.beta = static_cast<float>(std::max(beta, 0.25 * overall));
+        } else {
+            nm.beta = static_cast<float>(overall);
+        }
+    } else {
+        nm.beta = static_cast<float>(overall);
+    }
+    nm.beta = std::max(nm.beta, 0.1f);  // at least the 8-bit quantisation (1/12 DN²)
+    return nm;
+}
+
+SampleStats sampleSequence(const cv::Mat* frames, const MicroTables& tab, float binScale) {
+    SampleStats st;
+    const int n = frames[0].cols;
+    RowScratchMicro s(n);
+    std::vector<uchar> shade(n);
+    std::vector<std::pair<float, float>> noise;
+    double sum = 0;
+    for (int y = 8; y < frames[0].rows; y += 32) {
+        const uchar* I[12];
+        for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(y);
+        microPassA(I, n, binScale, s.r, shade.data());
+        for (int x = 4; x < n; x += 16) {
+            if (!s.r.valid[x]) continue;
+            const float A = s.r.A[x], B = s.r.B[x];
+            float v[9], yv[9], d1, d2, s1, s2;
+            for (int i = 0; i < 9; ++i) yv[i] = I[3 + i][x], v[i] = kSign[i] * (yv[i] - A) / B;
+            const float* T = tab.T.data() + static_cast<size_t>(s.r.bin[x]) * 9 * tab.Kpad;
+            const float* H = tab.half.data() + static_cast<size_t>(s.r.bin[x]) * tab.Kpad;
+            bestTwoAny(tab, v, T, H, d1, d2);
+            st.pixels.emplace_back(x, y);
+            sum += std::min(d1 / 9.0f, 0.2f);
+            bestTwoScores(tab, s.r.bin[x], yv, s.r.mean[x], 1.5f * B, s1, s2);
+            const float rss = s.r.syy[x] - 12.0f * s.r.mean[x] * s.r.mean[x] - s1;
+            noise.emplace_back(s.r.mean[x], rss / 9.0f);
+        }
+    }
+    if (st.pixels.size() > 50) st.residual = sum / st.pixels.size();
+    st.noise = fitNoise(noise);
+    return st;
+}
+
+// Mean capped match residual of the sampled pixels for a trial γ.
+double gammaResidual(const cv::Mat* frames, const std::vector<cv::Point>& pixels, double gamma,
+                     const MicroTables& tab, float binScale) {
+    const GammaModel gm(gamma);
+    double sum = 0;
+    long count = 0;
+    for (const cv::Point& p : pixels) {
+        const uchar* I[12];
+        for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(p.y);
+        const float i0 = I[0][p.x], i1 = I[1][p.x], i2 = I[2][p.x];
+        const float C = (2.0f / 3.0f) * (i0 - 0.5f * (i1 + i2)), S = kInvSqrt3 * (i2 - i1);
+        float theta, d1, d2;
+        int best;
+        if (!gammaPixel(I, p.x, kernels::atan2p(S, C), gm, tab, binScale, theta, best, d1, d2)) continue;
+        sum += std::min(d1 / 9.0f, 0.2f);
+        ++count;
+    }
+    return count > 50 ? sum / count : 1e9;
 }
 }  // namespace
 
 AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
     const MicroTables tab = makeTables(a.length);
-    const double p0 = PhaseShiftMicroEncoder::kPitches[0];
-    const kernels::StepWeights w =
-        kernels::StepWeights::fromShifts({0.0, -2 * CV_PI / 3, -4 * CV_PI / 3});
+    const float p0 = static_cast<float>(PhaseShiftMicroEncoder::kPitches[0]);
     const cv::Size size = frames[0].size();
     const int n = size.width;
     AxisMaps out;
@@ -222,40 +606,51 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     out.shading.create(size, CV_8U);
     const float binScale = kBins / kernels::kTwoPi;
     // Projector response: the γ (1 to 3 in steps of 0.1) whose model leaves the smallest match
-    // residual on a sparse sample; γ = 1 unless another one fits clearly better.
-    // Linear projectors are the common case: two probes (γ 1.5 and 2.2) decide whether the
-    // full search is needed at all, which keeps its cost off ordinary decodes.
+    // residual on a sparse sample; γ = 1 unless another one fits clearly better. Linear
+    // projectors are the common case: two probes (γ 1.5 and 2.2) decide whether the full search
+    // is needed at all, which keeps its cost off ordinary decodes.
+    const SampleStats st = sampleSequence(frames, tab, binScale);
     double gamma = 1.0;
     {
-        const double r1 = sampleResidual(frames, 1.0, tab, w, binScale);
-        const double probe = std::min(sampleResidual(frames, 1.5, tab, w, binScale),
-                                      sampleResidual(frames, 2.2, tab, w, binScale));
+        const double r1 = st.residual;
+        const double probe = std::min(gammaResidual(frames, st.pixels, 1.5, tab, binScale),
+                                      gammaResidual(frames, st.pixels, 2.2, tab, binScale));
         if (probe < 0.75 * r1) {
             double bestR = r1;
             for (int g = 11; g <= 30; ++g) {
-                const double r = sampleResidual(frames, g / 10.0, tab, w, binScale);
+                const double r = gammaResidual(frames, st.pixels, g / 10.0, tab, binScale);
                 if (r < bestR) bestR = r, gamma = g / 10.0;
             }
             if (!(bestR < 0.5 * r1)) gamma = 1.0;
         }
     }
-    const kernels::GammaPhaseCorrection corr(gamma);
+    const bool linear = gamma == 1.0;
+    const GammaModel gm(gamma);
     kernels::forRows(size.height, [&](int r0, int r1) {
-        kernels::RowScratch s(5, n);
-        float *S = s.row(0), *C = s.row(1), *A = s.row(2), *phase = s.row(3), *B = s.row(4);
-        std::vector<uchar> mx(n);
+        RowScratchMicro s(n);
         for (int y = r0; y < r1; ++y) {
             const uchar* I[12];
             for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(y);
-            kernels::accumulateRow(I, w, n, S, C, A, mx.data());
-            kernels::phaseRow(S, C, 1.0f, n, phase, B);
             float* u = out.coord.ptr<float>(y);
             uchar* m = out.mask.ptr<uchar>(y);
-            uchar* sh = out.shading.ptr<uchar>(y);
-            kernels::toShadingRow(B, 2.0f, n, sh);
-            MicroRowArgs args{I, A, B, phase, &tab, binScale, float(p0), float(a.length), u, m, mx.data(), gamma, &corr};
-            microRow(args, n);
-            kernels::maskEdgeRow(u, float(a.length), n, m);
+            microPassA(I, n, binScale, s.r, out.shading.ptr<uchar>(y));
+            if (linear) {
+                microPassB(I, tab, n, s.r);
+                microPassC(n, p0, float(a.length), st.noise, s.r, u, m);
+                continue;
+            }
+            // Non-linear projector: per-pixel linearisation through the fitted γ (no refinement:
+            // the twelve-frame model above is linear in the pattern).
+            for (int x = 0; x < n; ++x) {
+                float theta = 0, d1 = 1e9f, d2 = 1e9f;
+                int best = 0;
+                const bool ok = s.r.valid[x] &&
+                                gammaPixel(I, x, s.r.theta[x], gm, tab, binScale, theta, best, d1, d2);
+                const float coord = (theta / kernels::kTwoPi + best - 1) * p0;
+                const bool good = ok && d1 < 0.9f && coord < a.length - 0.5f && coord >= -0.5f;
+                u[x] = good ? coord : 0.0f;
+                m[x] = good ? 255 : 0;
+            }
         }
     });
     return out;
