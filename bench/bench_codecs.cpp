@@ -17,6 +17,7 @@
 #include "core/codec/codec.h"
 #include "core/io/frame_sequence_io.h"
 #include "core/triangulation/triangulator.h"
+#include "core/util/memory.h"
 
 namespace {
 
@@ -135,6 +136,7 @@ void triangulateOnly(benchmark::State& state, bool correct, int threads) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    sl::keepFreedImageMemory();  // as the app and the CLI do
     const int cores = cv::getNumberOfCPUs();
     for (const auto& name : sl::CodecRegistry::instance().names()) {
         const sl::CodecInfo* info = sl::CodecRegistry::instance().find(name);

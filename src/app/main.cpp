@@ -8,8 +8,10 @@
 #include "app/cloud_view.h"
 #include "app/main_window.h"
 #include "core/util/log.h"
+#include "core/util/memory.h"
 
 int main(int argc, char** argv) {
+    sl::keepFreedImageMemory();  // maps and clouds are reallocated for every scan
     sl::app::configureSurfaceFormat();  // before the QApplication (VTK's OpenGL needs)
     QApplication app(argc, argv);
     QApplication::setOrganizationName("SLStudio");

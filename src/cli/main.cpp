@@ -4,6 +4,7 @@
 
 #include "cli/command.h"
 #include "core/error.h"
+#include "core/util/memory.h"
 
 namespace sl::cli {
 
@@ -146,6 +147,7 @@ std::pair<int, int> parseSize(const std::string& text, const std::string& option
 
 int main(int argc, char** argv) {
     using namespace sl::cli;
+    sl::keepFreedImageMemory();
     std::vector<std::string> args(argv + 1, argv + argc);
     if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
         printOverview();

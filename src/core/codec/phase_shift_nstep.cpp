@@ -17,7 +17,9 @@ namespace {
 struct CueCorrection {
     static constexpr int kN = 4096;
     std::vector<float> delta;  // true − measured, over the measured phase (smooth, |δ| < 0.6)
-    explicit CueCorrection(double r2) : delta(kN + 1) {
+    explicit CueCorrection(double r2) {
+        if (r2 == 0.0) return;
+        delta.resize(kN + 1);
         for (int j = 0; j <= kN; ++j) {
             const double m = 2 * CV_PI * (j + 0.5) / kN;
             double phi = m;
@@ -45,7 +47,7 @@ SL_SIMD_DISPATCH(void, correctCueRow, (const float* delta, const float* m, float
                  (delta, m, scale, n, out))
 
 // Relative 2nd harmonic of the projector's sinusoids, measured on the 9-step group over every
-// 16th row (a property of the projector, the same for every pixel): mean of
+// 32nd row (a property of the projector, the same for every pixel): mean of
 // Re(z2·conj(z1)²)/|z1|³ over well-modulated, unclipped pixels.
 double measureSecondHarmonic(const cv::Mat* frames, int N, const kernels::StepWeights& w1,
                              const kernels::StepWeights& w2) {
@@ -55,7 +57,7 @@ double measureSecondHarmonic(const cv::Mat* frames, int N, const kernels::StepWe
     std::vector<const uchar*> rows(N);
     double sum = 0;
     long count = 0;
-    for (int y = 0; y < frames[0].rows; y += 16) {
+    for (int y = 0; y < frames[0].rows; y += 32) {
         for (int k = 0; k < N; ++k) rows[k] = frames[k].ptr<uchar>(y);
         kernels::accumulateRow(rows.data(), w1, n, s.row(0), s.row(1), nullptr, mx.data());
         kernels::accumulateRow(rows.data(), w2, n, s.row(2), s.row(3), nullptr, nullptr);
@@ -80,7 +82,12 @@ AxisMaps PhaseShiftNStepDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     const kernels::StepWeights w1 = kernels::StepWeights::fromShifts(d1),
                                w2 = kernels::StepWeights::fromShifts(d2),
                                w3 = kernels::StepWeights::uniform(3);
-    const CueCorrection correct(measureSecondHarmonic(frames, N, w1, w2));
+    // A 2nd harmonic r2 moves the cue phase by at most asin(r2) rad; the unwrapping tolerates a
+    // quarter fine period, 2π/96 = 0.065 rad of cue phase. Below |r2| = 0.005 (< 8 % of that)
+    // the correction is skipped.
+    const double r2 = measureSecondHarmonic(frames, N, w1, w2);
+    const bool corrected = std::abs(r2) >= 0.005;
+    const CueCorrection correct(corrected ? r2 : 0.0);
     const cv::Size size = frames[0].size();
     const int n = size.width;
     const float L = static_cast<float>(a.length), period = L / E::kPeriods;
@@ -103,7 +110,9 @@ AxisMaps PhaseShiftNStepDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
             kernels::phaseGroupRow(cue, w3, n, coarse, nullptr, nullptr, mx.data());
             // Cue phase with the projector's 2nd harmonic removed: keeps the period choice
             // right under an uncompensated gamma.
-            correctCueRow(correct.delta.data(), coarse, cs, n, coarse);
+            if (corrected) correctCueRow(correct.delta.data(), coarse, cs, n, coarse);
+            else
+                for (int i = 0; i < n; ++i) coarse[i] *= cs;
             uchar* mask = out.mask.ptr<uchar>(y);
             std::fill(mask, mask + n, uchar(255));
             kernels::unwrapFinishRow(phase, coarse, period, E::kPeriods - 1, B, 20.0f, 1.0f, mx.data(), L, n,
