@@ -7,6 +7,7 @@
 
 #include "core/codec/phase_chain.h"
 #include "core/error.h"
+#include "core/util/simd_dispatch.h"
 
 namespace sl {
 
@@ -20,7 +21,11 @@ void PhaseShift3UnwrapDecoder::setReference(cv::Point pixel, double coordinate, 
 
 namespace {
 // Phases are handled in cycles (φ/2π) so wrapping is a plain rounding.
-inline float wrapHalf(float d) { return d - kernels::roundNearest(d); }
+// Rounding by the 1.5·2^23 trick (two additions, no conversion, vectorises in every build).
+SL_SIMD_INLINE float wrapHalf(float d) {
+    const float magic = 12582912.f;
+    return d - ((d + magic) - magic);
+}
 
 // A mixed pixel on a depth edge sits halfway between the two phases; π/4 per step keeps the
 // fill from crossing an edge in two half steps (smooth surfaces change far less per pixel).
@@ -32,7 +37,7 @@ constexpr uchar kMasked = 4, kDone = 5, kDeferred = 6;
 // Per-thread work buffers, kept between calls: first-touching tens of MB of fresh memory per
 // sequence would cost more than the unwrapping itself.
 struct Scratch {
-    std::vector<float> phase, qual;
+    std::vector<float> phase, qual, dh, dv;
     std::vector<uchar> state;
     std::vector<std::vector<int32_t>> rowSeeds;
     std::vector<int32_t> deferred[4];
@@ -42,28 +47,33 @@ Scratch& scratch() {
     return s;
 }
 
-// Row kernels, compiled for AVX2 + FMA and for baseline x86-64 (picked once at run time).
+// Row kernels, built for AVX-512, AVX2 + FMA and baseline x86-64 (util/simd_dispatch.h).
 // Quality of one inner row: q = largest wrapped difference to a valid 4-neighbour (0.5 when
 // none is valid or the pixel is masked). Branch-free.
-inline __attribute__((always_inline)) void qualityRowBody(const float* __restrict ph, const float* __restrict up,
-                                                          const float* __restrict dn, const uchar* __restrict v,
-                                                          const uchar* __restrict vu, const uchar* __restrict vd,
-                                                          int w, float* __restrict q) {
+SL_SIMD_INLINE void qualityRowBody(const float* __restrict ph, const float* __restrict up,
+                                   const float* __restrict dn, const uchar* __restrict v,
+                                   const uchar* __restrict vu, const uchar* __restrict vd, int w,
+                                   float* __restrict q, float* __restrict dh, float* __restrict dv) {
     for (int x = 1; x < w - 1; ++x) {
         const float p = ph[x];
-        const float el = std::fabs(wrapHalf(p - ph[x - 1])), er = std::fabs(wrapHalf(p - ph[x + 1]));
-        const float eu = std::fabs(wrapHalf(p - up[x])), ed = std::fabs(wrapHalf(p - dn[x]));
-        const float dl = v[x - 1] ? el : -1.f, dr = v[x + 1] ? er : -1.f;
-        const float du = vu[x] ? eu : -1.f, dd = vd[x] ? ed : -1.f;
+        const float sl = wrapHalf(p - ph[x - 1]), su = wrapHalf(p - up[x]);
+        const float el = std::fabs(sl), er = std::fabs(wrapHalf(p - ph[x + 1]));
+        const float eu = std::fabs(su), ed = std::fabs(wrapHalf(p - dn[x]));
+        // Validity as floats: float-only selects keep the wide-vector builds vectorised.
+        const float fl = v[x - 1], fr = v[x + 1], fu = vu[x], fd = vd[x], fc = v[x];
+        const float dl = fl > 0.f ? el : -1.f, dr = fr > 0.f ? er : -1.f;
+        const float du = fu > 0.f ? eu : -1.f, dd = fd > 0.f ? ed : -1.f;
         const float m1 = dl > dr ? dl : dr, m2 = du > dd ? du : dd;
         const float worst = m1 > m2 ? m1 : m2;
         const float qq = worst < 0.f ? 0.5f : worst;
-        q[x] = v[x] ? qq : 0.5f;
+        q[x] = fc > 0.f ? qq : 0.5f;
+        dh[x] = sl;  // to the left neighbour
+        dv[x] = su;  // to the upper neighbour
     }
 }
 // State of one row: the pixel's quality level (q above none, one, two or all three
 // thresholds) or kMasked.
-inline __attribute__((always_inline)) void levelRowBody(const float* __restrict q, const uchar* __restrict v,
+SL_SIMD_INLINE void levelRowBody(const float* __restrict q, const uchar* __restrict v,
                                                         int w, float t0, float t1, float t2,
                                                         uchar* __restrict st) {
     for (int x = 0; x < w; ++x) {
@@ -75,32 +85,45 @@ inline __attribute__((always_inline)) void levelRowBody(const float* __restrict 
 #define SL_QROW_ARGS                                                                              \
     const float *__restrict ph, const float *__restrict up, const float *__restrict dn,          \
         const uchar *__restrict v, const uchar *__restrict vu, const uchar *__restrict vd, int w, \
-        float *__restrict q
-#define SL_QROW_CALL ph, up, dn, v, vu, vd, w, q
+        float *__restrict q, float *__restrict dh, float *__restrict dv
+#define SL_QROW_CALL ph, up, dn, v, vu, vd, w, q, dh, dv
 #define SL_LROW_ARGS \
     const float *__restrict q, const uchar *__restrict v, int w, float t0, float t1, float t2, uchar *__restrict st
 #define SL_LROW_CALL q, v, w, t0, t1, t2, st
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#pragma GCC push_options
-#pragma GCC optimize("fp-contract=fast")
-__attribute__((target("avx2,fma"))) void qualityRowAvx2(SL_QROW_ARGS) { qualityRowBody(SL_QROW_CALL); }
-__attribute__((target("avx2,fma"))) void levelRowAvx2(SL_LROW_ARGS) { levelRowBody(SL_LROW_CALL); }
-#pragma GCC pop_options
-void qualityRowBase(SL_QROW_ARGS) { qualityRowBody(SL_QROW_CALL); }
-void levelRowBase(SL_LROW_ARGS) { levelRowBody(SL_LROW_CALL); }
-bool haveAvx2() {
-    static const bool yes = [] {
-        __builtin_cpu_init();
-        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-    }();
-    return yes;
+SL_SIMD_DISPATCH(void, qualityRow, (SL_QROW_ARGS), (SL_QROW_CALL))
+// ph = coord · s.
+SL_SIMD_INLINE void scaleBody(const float* __restrict coord, int n, float s, float* __restrict ph) {
+    for (int i = 0; i < n; ++i) ph[i] = coord[i] * s;
 }
-void qualityRow(SL_QROW_ARGS) { haveAvx2() ? qualityRowAvx2(SL_QROW_CALL) : qualityRowBase(SL_QROW_CALL); }
-void levelRow(SL_LROW_ARGS) { haveAvx2() ? levelRowAvx2(SL_LROW_CALL) : levelRowBase(SL_LROW_CALL); }
-#else
-void qualityRow(SL_QROW_ARGS) { qualityRowBody(SL_QROW_CALL); }
-void levelRow(SL_LROW_ARGS) { levelRowBody(SL_LROW_CALL); }
-#endif
+// Histogram bin of each unwrapped pixel: floor(U) + 64, clamped to [0, 126]; 127 when the pixel
+// was not unwrapped.
+SL_SIMD_INLINE void binBody(const float* __restrict U, const uchar* __restrict st, int n, uchar* __restrict bin) {
+    const float magic = 12582912.f;
+    for (int i = 0; i < n; ++i) {
+        const float u = U[i], r = (u + magic) - magic;
+        float b = (r > u ? r - 1.f : r) + 64.f;
+        b = b < 0.f ? 0.f : (b > 126.f ? 126.f : b);
+        const float s = st[i];
+        bin[i] = static_cast<uchar>(s == float(kDone) ? b : 127.f);
+    }
+}
+// coordinate = (U + k)·p; the mask keeps only unwrapped pixels.
+SL_SIMD_INLINE void finishBody(const float* __restrict U, const uchar* __restrict st, int n, float k, float p,
+                               float* __restrict coord, uchar* __restrict mask) {
+    for (int i = 0; i < n; ++i) {
+        coord[i] = (U[i] + k) * p;
+        const float s = st[i], m = mask[i];
+        mask[i] = static_cast<uchar>(s == float(kDone) ? m : 0.f);
+    }
+}
+SL_SIMD_DISPATCH(void, scale, (const float* __restrict coord, int n, float s, float* __restrict ph), (coord, n, s, ph))
+SL_SIMD_DISPATCH(void, bin, (const float* __restrict U, const uchar* __restrict st, int n, uchar* __restrict bin),
+                 (U, st, n, bin))
+SL_SIMD_DISPATCH(void, finish,
+                 (const float* __restrict U, const uchar* __restrict st, int n, float k, float p,
+                  float* __restrict coord, uchar* __restrict mask),
+                 (U, st, n, k, p, coord, mask))
+SL_SIMD_DISPATCH(void, levelRow, (SL_LROW_ARGS), (SL_LROW_CALL))
 }  // namespace
 
 AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
@@ -130,24 +153,32 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     uchar* st = sc.state.data();
     // Wrapped phase in cycles [0, 1).
     const float toCycles = static_cast<float>(1.0 / period);
-    for (long i = 0; i < P; ++i) ph[i] = coord[i] * toCycles;
+    scale(coord, static_cast<int>(P), toCycles, ph);
 
-    // Quality (cycles, lower is better); 0.5 on the ring and at masked pixels.
+    // Quality (cycles, lower is better; 0.5 on the ring and at masked pixels) and the wrapped
+    // differences to the left and upper neighbours, which the fill then only reads.
+    sc.dh.resize(P);
+    sc.dv.resize(P);
+    float *dh = sc.dh.data(), *dv = sc.dv.data();
     std::fill(qual, qual + w, 0.5f);
     std::fill(qual + P - w, qual + P, 0.5f);
+    std::fill(dh, dh + w, 0.f), std::fill(dh + P - w, dh + P, 0.f);
+    std::fill(dv, dv + w, 0.f), std::fill(dv + P - w, dv + P, 0.f);
     for (int y = 1; y < h - 1; ++y) {
         const long r = static_cast<long>(y) * w;
-        qualityRow(ph + r, ph + r - w, ph + r + w, valid + r, valid + r - w, valid + r + w, w, qual + r);
+        qualityRow(ph + r, ph + r - w, ph + r + w, valid + r, valid + r - w, valid + r + w, w, qual + r,
+                   dh + r, dv + r);
         qual[r] = qual[r + w - 1] = 0.5f;
+        dh[r] = dh[r + w - 1] = dv[r] = dv[r + w - 1] = 0.f;
     }
-    // Levels at mean, +1σ, +2σ of the valid pixels' quality (statistics from every 4th row), but
+    // Levels at mean, +1σ, +2σ of the valid pixels' quality (statistics from every 8th row), but
     // not below a quarter, three eighths and half of the step limit: pixels whose largest
     // difference is that far below the limit cannot be the site of an unwrapping decision
     // (the unwrapped result does not depend on their order), so a clean surface is not split
     // into noise-driven fragments, which would only cost time.
     double s1 = 0, s2 = 0;
     long cnt = 0;
-    for (int y = 1; y < h - 1; y += 4) {
+    for (int y = 1; y < h - 1; y += 8) {
         const long r = static_cast<long>(y) * w;
         for (int x = 1; x < w - 1; ++x)
             if (valid[r + x]) s1 += qual[r + x], s2 += double(qual[r + x]) * qual[r + x], ++cnt;
@@ -235,11 +266,11 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
                 rows[j / w].push_back(j), ++pending;
             }
             const int L = level;
-            // Unwraps j from its neighbour i when reachable; true when j joins this level.
-            auto reach = [&](int32_t j, int32_t i) {
+            // Unwraps j from its neighbour i (wrapped difference d = φj − φi) when reachable;
+            // true when j joins this level.
+            auto reach = [&](int32_t j, int32_t i, float d) {
                 const int c = st[j];
                 if (c > 3) return false;
-                const float d = wrapHalf(ph[j] - ph[i]);
                 if (std::fabs(d) > kMaxStep) return false;
                 U[j] = U[i] + d;
                 if (c <= L) {
@@ -257,8 +288,8 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
                 for (int32_t i = x0; i <= x1; ++i) {
                     const int32_t j = i + off;
                     const int c = st[j];
-                    if (c <= L && inRun && std::fabs(wrapHalf(ph[j] - ph[j - 1])) <= kMaxStep) continue;
-                    inRun = reach(j, i);
+                    if (c <= L && inRun && std::fabs(dh[j]) <= kMaxStep) continue;
+                    inRun = reach(j, i, off > 0 ? dv[j] : -dv[i]);
                     if (inRun) out.push_back(j), ++pending;
                 }
             };
@@ -269,8 +300,8 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
                     b.pop_back();
                     --pending;
                     int32_t x0 = sd, x1 = sd;
-                    while (reach(x0 - 1, x0)) --x0;
-                    while (reach(x1 + 1, x1)) ++x1;
+                    while (reach(x0 - 1, x0, -dh[x0])) --x0;
+                    while (reach(x1 + 1, x1, dh[x1 + 1])) ++x1;
                     scan(x0, x1, -w, rows[y - 1]);
                     scan(x0, x1, w, rows[y + 1]);
                 }
@@ -283,11 +314,21 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     }
     // Period offset k: coordinate = (U + k)·p.
     // hist[b]: pixels whose unwrapped cycle count floors to b; offset k puts b + k in [0, 4).
+    // (Not needed with a reference.) Bins per row into a scratch row, counted in four
+    // interleaved tables.
     long hist[128] = {0};
-    for (long i = 0; i < P; ++i) {
-        if (st[i] != kDone) continue;
-        const int b = static_cast<int>(std::floor(U[i])) + 64;
-        if (b >= 0 && b < 128) ++hist[b];
+    if (!ref) {
+        std::vector<uchar> bins(w);
+        long h4[4][128] = {};
+        for (int y = 0; y < h; ++y) {
+            const long r = static_cast<long>(y) * w;
+            bin(U + r, st + r, w, bins.data());
+            int x = 0;
+            for (; x + 4 <= w; x += 4)
+                ++h4[0][bins[x]], ++h4[1][bins[x + 1]], ++h4[2][bins[x + 2]], ++h4[3][bins[x + 3]];
+            for (; x < w; ++x) ++h4[0][bins[x]];
+        }
+        for (int b = 0; b < 127; ++b) hist[b] = h4[0][b] + h4[1][b] + h4[2][b] + h4[3][b];
     }
     long counts[64] = {0};
     const int kMin = -32;
@@ -309,12 +350,7 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         bestK = static_cast<int>(std::lround(ref->coordinate / period - f));
     }
     const float k = static_cast<float>(bestK), pf = static_cast<float>(period);
-    uchar* mask = m.mask.ptr<uchar>();
-    for (long i = 0; i < P; ++i) {
-        const bool done = st[i] == kDone;
-        coord[i] = (U[i] + k) * pf;
-        mask[i] = done ? mask[i] : 0;
-    }
+    finish(U, st, static_cast<int>(P), k, pf, coord, m.mask.ptr<uchar>());
     return m;
 }
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/codec/phase_chain.h"
+#include "core/util/simd_dispatch.h"
 
 namespace sl {
 
@@ -188,9 +189,9 @@ double estimateGamma(const cv::Mat* frames, int first) {
 }
 
 // --- Row kernels: branch-free loops over float rows (uchar only in the light conversion
-// passes, so the heavy loops run eight pixels per AVX2 vector without spilling). Each is
-// compiled for AVX2 + FMA and for baseline x86-64; the choice is made once at run time. ---
-#define SL_AI inline __attribute__((always_inline))
+// passes, so the heavy loops run one pixel per float lane without spilling). Each is built for
+// AVX-512, AVX2 + FMA and baseline x86-64 (util/simd_dispatch.h). ---
+#define SL_AI SL_SIMD_INLINE
 
 // Six uchar rows to float, and their per-pixel maximum.
 SL_AI void toFloat6Body(const uchar* __restrict a0, const uchar* __restrict a1, const uchar* __restrict a2,
@@ -319,40 +320,11 @@ SL_AI void finishBody(const float* __restrict g, const float* __restrict B, int 
 #define SL_FINISH_ARGS (const float* __restrict g, const float* __restrict B, int n, uchar* __restrict m, uchar* __restrict sh)
 #define SL_FINISH_CALL (g, B, n, m, sh)
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-bool haveAvx2() {
-    static const bool yes = [] {
-        __builtin_cpu_init();
-        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-    }();
-    return yes;
-}
-#pragma GCC push_options
-#pragma GCC optimize("fp-contract=fast")
-#define SL_AVX2_VARIANT(name, ARGS, CALL) \
-    __attribute__((target("avx2,fma"))) void name##Avx2 ARGS { name##Body CALL; }
-SL_AVX2_VARIANT(toFloat6, SL_TOF_ARGS, SL_TOF_CALL)
-SL_AVX2_VARIANT(block, SL_BLOCK_ARGS, SL_BLOCK_CALL)
-SL_AVX2_VARIANT(choose, SL_CHOOSE_ARGS, SL_CHOOSE_CALL)
-SL_AVX2_VARIANT(solve, SL_SOLVE_ARGS, SL_SOLVE_CALL)
-SL_AVX2_VARIANT(finish, SL_FINISH_ARGS, SL_FINISH_CALL)
-#pragma GCC pop_options
-#define SL_DISPATCHED(name, ARGS, CALL) \
-    void name ARGS {                    \
-        if (haveAvx2())                 \
-            name##Avx2 CALL;            \
-        else                            \
-            name##Body CALL;            \
-    }
-#else
-#define SL_DISPATCHED(name, ARGS, CALL) \
-    void name ARGS { name##Body CALL; }
-#endif
-SL_DISPATCHED(toFloat6, SL_TOF_ARGS, SL_TOF_CALL)
-SL_DISPATCHED(block, SL_BLOCK_ARGS, SL_BLOCK_CALL)
-SL_DISPATCHED(choose, SL_CHOOSE_ARGS, SL_CHOOSE_CALL)
-SL_DISPATCHED(solve, SL_SOLVE_ARGS, SL_SOLVE_CALL)
-SL_DISPATCHED(finish, SL_FINISH_ARGS, SL_FINISH_CALL)
+SL_SIMD_DISPATCH(void, toFloat6, SL_TOF_ARGS, SL_TOF_CALL)
+SL_SIMD_DISPATCH(void, block, SL_BLOCK_ARGS, SL_BLOCK_CALL)
+SL_SIMD_DISPATCH(void, choose, SL_CHOOSE_ARGS, SL_CHOOSE_CALL)
+SL_SIMD_DISPATCH(void, solve, SL_SOLVE_ARGS, SL_SOLVE_CALL)
+SL_SIMD_DISPATCH(void, finish, SL_FINISH_ARGS, SL_FINISH_CALL)
 
 // One 6-frame block row as float samples (linearised through a non-linear model) and the
 // raw per-pixel peak.
