@@ -1,8 +1,14 @@
 #include "core/codec/gray_code_inverse.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <vector>
+
+#include <opencv2/core/utility.hpp>
 
 #include "core/codec/phase_kernels.h"
+#include "core/util/simd_dispatch.h"
 
 namespace sl {
 
@@ -25,55 +31,134 @@ cv::Mat GrayCodeInverseEncoder::axisPattern(int k, const CodecAxis& a) const {
 }
 
 namespace {
-// Sub-pixel refinement along one line of pixels (stride between neighbours).
-// code: integer column per pixel; ok: mask; diff(plane, i) gives pattern − inverse.
-template <typename Diff>
-void refineLine(int n, const uint16_t* code, const uchar* ok, const Diff& diff, int bits, float* out,
-                std::vector<float>& edgePos, std::vector<float>& edgeVal) {
-    // Edges between neighbours with codes differing by exactly one column.
-    edgePos.clear();
-    edgeVal.clear();
-    for (int i = 0; i < n; ++i) out[i] = static_cast<float>(code[i]);
-    int i = 0;
-    while (i < n) {
-        if (!ok[i]) { ++i; continue; }
-        int j = i;  // valid run [i, j)
-        while (j < n && ok[j]) ++j;
-        edgePos.clear();
-        edgeVal.clear();
-        for (int x = i; x + 1 < j; ++x) {
-            const int c0 = code[x], c1 = code[x + 1];
-            if (c0 == c1) continue;
-            if (std::abs(c0 - c1) != 1) {
-                edgePos.push_back(-1e9f);  // break: not interpolated across
-                edgeVal.push_back(0);
-                continue;
-            }
-            const int lo = std::min(c0, c1);
-            const uint32_t flip = kernels::grayEncode(lo) ^ kernels::grayEncode(lo + 1);
-            int bit = 0;
-            while ((flip >> bit) != 1u) ++bit;
-            const int plane = bits - 1 - bit;
-            const float d0 = diff(plane, x), d1 = diff(plane, x + 1);
-            float t = 0.5f;
-            if ((d0 > 0) != (d1 > 0) && d0 != d1) t = d0 / (d0 - d1);
-            edgePos.push_back(x + t);
-            edgeVal.push_back(lo + 0.5f);
-        }
-        // Linear interpolation between consecutive edges of a monotonic run.
-        const int E = static_cast<int>(edgePos.size());
-        for (int e = 0; e + 1 < E; ++e) {
-            const float p0 = edgePos[e], p1 = edgePos[e + 1];
-            if (p0 < -1e8f || p1 < -1e8f || p1 <= p0) continue;
-            const float v0 = edgeVal[e], v1 = edgeVal[e + 1];
-            if (std::abs(v1 - v0) != 1.0f) continue;
-            const int xb = static_cast<int>(std::ceil(p0)), xe = static_cast<int>(std::floor(p1));
-            for (int x = xb; x <= xe && x < j; ++x)
-                if (x >= i) out[x] = v0 + (x - p0) * (v1 - v0) / (p1 - p0);
-        }
-        i = j;
+
+// Sub-pixel edges. Between neighbours a and b (along the axis' camera direction) whose codes
+// differ by exactly one column, the plane that flips there is the one of the lowest set bit of
+// gray(lo) ^ gray(lo + 1); the zero crossing of its (pattern − inverse) between a and b places
+// the column boundary lo + ½ at a + t. Every pixel is then interpolated between the nearest
+// change before it and the nearest change at or after it when both are such edges one column
+// apart; otherwise it keeps its integer code. A "change" is any neighbour pair whose codes
+// differ or that leaves the mask, so interpolation never crosses a break or a masked pixel.
+//
+// The work is split into element-wise passes over whole rows (vectorised, also for the
+// vertical axis, where a "row" of edges lies between camera rows y and y + 1) and two short
+// scans that carry the last/next change along the axis.
+
+const float kNoEdge = std::numeric_limits<float>::quiet_NaN();
+
+// Edges between pixel rows A and B (n pairs, element-wise: A[i] | B[i]); PA/NA and PB/NB are
+// the planes' pattern and inverse samples of A and B. `base` is A's position along the axis.
+// The plane test runs in 16-bit lanes over every plane (one of them flips at a unit step), which
+// vectorises, where picking the plane per pixel would not.
+// d0/d1 |= (pattern − inverse) of A/B where `bit` is the flipping plane (exactly one plane
+// flips at a unit step, so or-ing selects it).
+SL_SIMD_INLINE void planeDiffs(const uchar* __restrict pa, const uchar* __restrict na, const uchar* __restrict pb,
+                               const uchar* __restrict nb, const int16_t* __restrict flip, int16_t bit, int n,
+                               int16_t* __restrict d0, int16_t* __restrict d1) {
+    for (int i = 0; i < n; ++i) {
+        const int16_t sel = static_cast<int16_t>(-static_cast<int16_t>((flip[i] & bit) != 0));
+        const int16_t da = static_cast<int16_t>(static_cast<int16_t>(pa[i]) - static_cast<int16_t>(na[i]));
+        const int16_t db = static_cast<int16_t>(static_cast<int16_t>(pb[i]) - static_cast<int16_t>(nb[i]));
+        d0[i] = static_cast<int16_t>(d0[i] | (da & sel));
+        d1[i] = static_cast<int16_t>(d1[i] | (db & sel));
     }
 }
+
+SL_SIMD_INLINE void edgePairsBody(const uint16_t* __restrict ca, const uint16_t* __restrict cb,
+                                  const uchar* __restrict ma, const uchar* __restrict mb,
+                                  const uchar* const* PA, const uchar* const* NA, const uchar* const* PB,
+                                  const uchar* const* NB, int bits, int n, const float* __restrict base,
+                                  float* __restrict pos, float* __restrict val, uchar* __restrict change,
+                                  int16_t* __restrict flip,
+                                  int16_t* __restrict d0, int16_t* __restrict d1) {
+    for (int i = 0; i < n; ++i) {
+        const int c0 = ca[i], c1 = cb[i];
+        const unsigned l = static_cast<unsigned>(c0 < c1 ? c0 : c1), h = l + 1u;
+        flip[i] = static_cast<int16_t>((l ^ (l >> 1)) ^ (h ^ (h >> 1)));
+        d0[i] = 0;
+        d1[i] = 0;
+    }
+    for (int p = 0; p < bits; ++p)
+        planeDiffs(PA[p], NA[p], PB[p], NB[p], flip, static_cast<int16_t>(1 << (bits - 1 - p)), n, d0, d1);
+    for (int i = 0; i < n; ++i) {
+        const int c0 = ca[i], c1 = cb[i];
+        const int d = c1 - c0;
+        const bool both = (ma[i] != 0) & (mb[i] != 0);
+        const float f0 = static_cast<float>(d0[i]), f1 = static_cast<float>(d1[i]);
+        const bool cross = ((f0 > 0.f) != (f1 > 0.f)) & (f0 != f1);
+        const float den = cross ? f0 - f1 : 1.f;
+        pos[i] = base[i] + (cross ? f0 / den : 0.5f);
+        // Not a unit step inside the mask: NaN, which fails every comparison of interpolate().
+        const bool isEdge = ((d == 1) | (d == -1)) & both;
+        val[i] = isEdge ? static_cast<float>(c0 < c1 ? c0 : c1) + 0.5f : kNoEdge;
+        change[i] = (d != 0) | !both;
+    }
+}
+SL_SIMD_DISPATCH(void, edgePairs,
+                 (const uint16_t* ca, const uint16_t* cb, const uchar* ma, const uchar* mb, const uchar* const* PA,
+                  const uchar* const* NA, const uchar* const* PB, const uchar* const* NB, int bits, int n,
+                  const float* base, float* pos, float* val, uchar* change, int16_t* flip, int16_t* d0, int16_t* d1),
+                 (ca, cb, ma, mb, PA, NA, PB, NB, bits, n, base, pos, val, change, flip, d0, d1))
+
+// Value of a pixel at axis position x between edge records (lp, lv) before and (rp, rv) at or
+// after it: interpolated when both are edges one column apart, else the integer code.
+SL_SIMD_INLINE float interpolate(float x, float code, bool ok, float lp, float lv, float rp, float rv) {
+    const float dv = rv - lv;
+    const bool use = ok & ((dv == 1.f) | (dv == -1.f)) & (rp > lp);
+    return use ? lv + (x - lp) * dv / (rp - lp) : code;
+}
+
+// One line of pixels with its edge records (pair i between pixels i and i + 1; pair n − 1 is a
+// sentinel: no edge, no change). last/next: scratch.
+SL_SIMD_INLINE void interpolateLineBody(const uint16_t* __restrict code, const uchar* __restrict mask,
+                                        const float* __restrict pos, const float* __restrict val,
+                                        const uchar* __restrict change, int n, int* __restrict last,
+                                        int* __restrict next, float* __restrict out) {
+    int l = n - 1;
+    for (int x = 0; x < n; ++x) {
+        last[x] = l;
+        l = change[x] ? x : l;
+    }
+    int r = n - 1;
+    for (int x = n - 1; x >= 0; --x) {
+        r = change[x] ? x : r;
+        next[x] = r;
+    }
+    for (int x = 0; x < n; ++x) {
+        const int li = last[x], ri = next[x];
+        out[x] = interpolate(static_cast<float>(x), static_cast<float>(code[x]), mask[x] != 0, pos[li], val[li],
+                             pos[ri], val[ri]);
+    }
+}
+SL_SIMD_DISPATCH(void, interpolateLine,
+                 (const uint16_t* code, const uchar* mask, const float* pos, const float* val, const uchar* change,
+                  int n, int* last, int* next, float* out),
+                 (code, mask, pos, val, change, n, last, next, out))
+
+// Vertical axis, element-wise across a row: (p, v) take the record where the pair changes.
+SL_SIMD_INLINE void carryRowBody(const uchar* __restrict change, const float* __restrict pos,
+                                 const float* __restrict val, int n, float* __restrict p, float* __restrict v) {
+    for (int i = 0; i < n; ++i) {
+        const bool c = change[i] != 0;
+        p[i] = c ? pos[i] : p[i];
+        v[i] = c ? val[i] : v[i];
+    }
+}
+SL_SIMD_DISPATCH(void, carryRow, (const uchar* change, const float* pos, const float* val, int n, float* p, float* v),
+                 (change, pos, val, n, p, v))
+
+SL_SIMD_INLINE void interpolateRowBody(const uint16_t* __restrict code, const uchar* __restrict mask, float y,
+                                       const float* __restrict lp, const float* __restrict lv,
+                                       const float* __restrict rp, const float* __restrict rv, int n,
+                                       float* __restrict out) {
+    for (int i = 0; i < n; ++i)
+        out[i] = interpolate(y, static_cast<float>(code[i]), mask[i] != 0, lp[i], lv[i], rp[i], rv[i]);
+}
+SL_SIMD_DISPATCH(void, interpolateRow,
+                 (const uint16_t* code, const uchar* mask, float y, const float* lp, const float* lv, const float* rp,
+                  const float* rv, int n, float* out),
+                 (code, mask, y, lp, lv, rp, rv, n, out))
+
 }  // namespace
 
 AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
@@ -85,54 +170,96 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     out.mask.create(size, CV_8U);
     out.shading.create(size, CV_8U);
     cv::Mat codes(size, CV_16U);
-    // Pass 1: bits, Gray decoding, contrast and mask (row-parallel, vectorised kernels).
+    // Bits, Gray decoding, contrast and mask of one camera row.
+    auto decodeRow = [&](int y, std::vector<uint8_t>& high, std::vector<uint8_t>& weak) {
+        uint16_t* code = codes.ptr<uint16_t>(y);
+        std::fill(code, code + w, uint16_t(0));
+        std::fill(high.begin(), high.end(), uint8_t(0));
+        std::fill(weak.begin(), weak.end(), uint8_t(0));
+        for (int p = 0; p < bits; ++p)
+            kernels::bitPlanePairRow(frames[2 * p].ptr<uchar>(y), frames[2 * p + 1].ptr<uchar>(y), w,
+                                     kMinContrast, code, weak.data(), high.data());
+        kernels::grayDecodeRow(code, w);
+        uchar* m = out.mask.ptr<uchar>(y);
+        uchar* sh = out.shading.ptr<uchar>(y);
+        for (int x = 0; x < w; ++x) {
+            sh[x] = high[x];
+            m[x] = (weak[x] <= 1 && high[x] >= kMinContrast && code[x] < a.length) ? 255 : 0;
+        }
+    };
+    if (!a.vertical) {
+        // Everything per camera row while its frames are in cache.
+        kernels::forRows(h, [&](int r0, int r1) {
+            // Pair x is (x, x + 1), x < w − 1; entry w − 1 is a sentinel (no edge, no change)
+            // that stands for "no change before this pixel".
+            std::vector<uint8_t> high(w), weak(w), change(w, 0);
+            std::vector<float> pos(w, 0.f), val(w, kNoEdge), base(w);
+            std::vector<int16_t> flip(w), d0(w), d1(w);
+            std::vector<int> last(w), next(w);
+            std::vector<const uchar*> PA(bits), NA(bits), PB(bits), NB(bits);
+            for (int x = 0; x < w; ++x) base[x] = static_cast<float>(x);
+            for (int y = r0; y < r1; ++y) {
+                decodeRow(y, high, weak);
+                const uint16_t* code = codes.ptr<uint16_t>(y);
+                const uchar* m = out.mask.ptr<uchar>(y);
+                for (int p = 0; p < bits; ++p) {
+                    PA[p] = frames[2 * p].ptr<uchar>(y), NA[p] = frames[2 * p + 1].ptr<uchar>(y);
+                    PB[p] = PA[p] + 1, NB[p] = NA[p] + 1;
+                }
+                edgePairs(code, code + 1, m, m + 1, PA.data(), NA.data(), PB.data(), NB.data(), bits, w - 1,
+                          base.data(), pos.data(), val.data(), change.data(), flip.data(), d0.data(), d1.data());
+                interpolateLine(code, m, pos.data(), val.data(), change.data(), w, last.data(), next.data(),
+                                out.coord.ptr<float>(y));
+            }
+        });
+        return out;
+    }
+    // Vertical axis: edges between camera rows y and y + 1, vectorised across the row.
     kernels::forRows(h, [&](int r0, int r1) {
         std::vector<uint8_t> high(w), weak(w);
+        for (int y = r0; y < r1; ++y) decodeRow(y, high, weak);
+    });
+    if (h < 2) {
+        codes.convertTo(out.coord, CV_32F);
+        return out;
+    }
+    // Edge records between rows y and y + 1 (row h − 1: sentinel, no edge, no change).
+    cv::Mat pos(h, w, CV_32F, cv::Scalar(0)), val(h, w, CV_32F, cv::Scalar(kNoEdge)), change(h, w, CV_8U, cv::Scalar(0));
+    kernels::forRows(h - 1, [&](int r0, int r1) {
+        std::vector<int16_t> flip(w), d0(w), d1(w);
+        std::vector<const uchar*> PA(bits), NA(bits), PB(bits), NB(bits);
+        std::vector<float> base(w);
         for (int y = r0; y < r1; ++y) {
-            uint16_t* code = codes.ptr<uint16_t>(y);
-            std::fill(code, code + w, uint16_t(0));
-            std::fill(high.begin(), high.end(), uint8_t(0));
-            std::fill(weak.begin(), weak.end(), uint8_t(0));
-            for (int p = 0; p < bits; ++p)
-                kernels::bitPlanePairRow(frames[2 * p].ptr<uchar>(y), frames[2 * p + 1].ptr<uchar>(y), w,
-                                         kMinContrast, code, weak.data(), high.data());
-            kernels::grayDecodeRow(code, w);
-            uchar* m = out.mask.ptr<uchar>(y);
-            uchar* sh = out.shading.ptr<uchar>(y);
-            for (int x = 0; x < w; ++x) {
-                sh[x] = high[x];
-                m[x] = (weak[x] <= 1 && high[x] >= kMinContrast && code[x] < a.length) ? 255 : 0;
+            for (int p = 0; p < bits; ++p) {
+                PA[p] = frames[2 * p].ptr<uchar>(y), NA[p] = frames[2 * p + 1].ptr<uchar>(y);
+                PB[p] = frames[2 * p].ptr<uchar>(y + 1), NB[p] = frames[2 * p + 1].ptr<uchar>(y + 1);
             }
+            std::fill(base.begin(), base.end(), static_cast<float>(y));
+            edgePairs(codes.ptr<uint16_t>(y), codes.ptr<uint16_t>(y + 1), out.mask.ptr<uchar>(y),
+                      out.mask.ptr<uchar>(y + 1), PA.data(), NA.data(), PB.data(), NB.data(), bits, w, base.data(),
+                      pos.ptr<float>(y), val.ptr<float>(y), change.ptr<uchar>(y), flip.data(), d0.data(), d1.data());
         }
     });
-    // Pass 2: sub-pixel edges along the axis' camera direction.
-    if (!a.vertical) {
-        kernels::forRows(h, [&](int r0, int r1) {
-            std::vector<float> ep, ev;
-            std::vector<const uchar*> P(bits), N(bits);
-            for (int y = r0; y < r1; ++y) {
-                for (int p = 0; p < bits; ++p)
-                    P[p] = frames[2 * p].ptr<uchar>(y), N[p] = frames[2 * p + 1].ptr<uchar>(y);
-                auto diff = [&](int plane, int x) { return float(P[plane][x]) - float(N[plane][x]); };
-                refineLine(w, codes.ptr<uint16_t>(y), out.mask.ptr<uchar>(y), diff, bits,
-                           out.coord.ptr<float>(y), ep, ev);
-            }
-        });
-    } else {
-        cv::parallel_for_(cv::Range(0, w), [&](const cv::Range& r) {
-            std::vector<float> ep, ev, line(h);
-            std::vector<uint16_t> c(h);
-            std::vector<uchar> m(h);
-            for (int x = r.start; x < r.end; ++x) {
-                for (int y = 0; y < h; ++y) c[y] = codes.at<uint16_t>(y, x), m[y] = out.mask.at<uchar>(y, x);
-                auto diff = [&](int plane, int y) {
-                    return float(frames[2 * plane].at<uchar>(y, x)) - float(frames[2 * plane + 1].at<uchar>(y, x));
-                };
-                refineLine(h, c.data(), m.data(), diff, bits, line.data(), ep, ev);
-                for (int y = 0; y < h; ++y) out.coord.at<float>(y, x) = line[y];
-            }
-        });
-    }
+    // The scans run down and up the columns, element-wise across a stripe of columns: the
+    // last change above each pixel is recorded going down, the next one is carried going up.
+    cv::Mat lastPos(h, w, CV_32F), lastVal(h, w, CV_32F);
+    cv::parallel_for_(cv::Range(0, (w + 255) / 256), [&](const cv::Range& r) {
+        const int x0 = r.start * 256, x1 = std::min(w, r.end * 256), m = x1 - x0;
+        std::vector<float> lp(m, 0.f), lv(m, kNoEdge), rp(m, 0.f), rv(m, kNoEdge);
+        for (int y = 0; y < h; ++y) {
+            if (y > 0) carryRow(change.ptr<uchar>(y - 1) + x0, pos.ptr<float>(y - 1) + x0,
+                                val.ptr<float>(y - 1) + x0, m, lp.data(), lv.data());
+            std::copy(lp.begin(), lp.end(), lastPos.ptr<float>(y) + x0);
+            std::copy(lv.begin(), lv.end(), lastVal.ptr<float>(y) + x0);
+        }
+        for (int y = h - 1; y >= 0; --y) {
+            carryRow(change.ptr<uchar>(y) + x0, pos.ptr<float>(y) + x0, val.ptr<float>(y) + x0, m, rp.data(),
+                     rv.data());
+            interpolateRow(codes.ptr<uint16_t>(y) + x0, out.mask.ptr<uchar>(y) + x0, static_cast<float>(y),
+                           lastPos.ptr<float>(y) + x0, lastVal.ptr<float>(y) + x0, rp.data(), rv.data(), m,
+                           out.coord.ptr<float>(y) + x0);
+        }
+    });
     return out;
 }
 
