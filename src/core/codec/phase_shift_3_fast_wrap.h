@@ -3,7 +3,9 @@
 // phase-shifting algorithm", Appl. Opt. 45(21), 2006. Fixes of the original: 8-bit frames are
 // read as 8-bit (it read them as 16-bit), the scale is one sector = L/6 (it used L/2π), and
 // the ratio's non-linearity against sinusoids is corrected exactly: inside a sector the
-// ratio r = (mid − min)/(max − min) relates to the phase offset θ by θ = atan(√3·r/(2 − r)).
+// ratio r = (mid − min)/(max − min) relates to the phase offset θ by θ = atan(√3·r/(2 − r)),
+// evaluated branch-free with the library's polynomial arctangent (error < 2e-5 rad), so the
+// sector decoder is as fast as its table-free form allows and as exact as an atan2 decoder.
 #pragma once
 
 #include "core/codec/axis_codec.h"
