@@ -2,6 +2,7 @@
 
 #include "core/codec/phase_chain.h"
 #include "core/error.h"
+#include "core/util/simd_dispatch.h"
 
 namespace sl {
 
@@ -12,13 +13,36 @@ void check(const PhaseShiftHeterodyneOptions& o) {
         throw CodecError("PhaseShiftHeterodyne: need steps >= 3 and periods p1 > p2 > p3 with "
                          "(p1 - p2) - (p2 - p3) = 1");
 }
-// Phase of the beat of two wrapped phases: (x − z) mod 2π.
-void beatRow(const float* x, const float* z, int n, float* o) {
+// The coarse chain of one row: the beats φ12 = φ1 − φ2 and φ23 = φ2 − φ3 (mod 2π) have
+// p1 − p2 and p2 − p3 periods, their beat φ12 − φ23 exactly one (absolute); φ12 is unwrapped
+// against it (kernels::unwrapRow's rule). Writes the coordinate that the finest phase is then
+// unwrapped against, and clears the mask where the test fails.
+SL_SIMD_INLINE void coarseRowBody(const float* __restrict p1, const float* __restrict p2,
+                                  const float* __restrict p3, float length, int beat12, int n,
+                                  float* __restrict coarse, uchar* __restrict mask) {
+    constexpr float tp = kernels::kTwoPi;
+    const float period = length / static_cast<float>(beat12), maxK = static_cast<float>(beat12 - 1);
     for (int i = 0; i < n; ++i) {
-        const float d = x[i] - z[i];
-        o[i] = d < 0 ? d + kernels::kTwoPi : d;
+        float b12 = p1[i] - p2[i];
+        b12 = b12 < 0 ? b12 + tp : b12;
+        float b23 = p2[i] - p3[i];
+        b23 = b23 < 0 ? b23 + tp : b23;
+        float b = b12 - b23;
+        b = b < 0 ? b + tp : b;
+        // Absolute coordinate in beat-12 periods, then the unwrapped beat-12 phase.
+        const float f = b12 * (1.0f / tp);
+        const float kr = b * (static_cast<float>(beat12) / tp) - f;
+        const float k = kernels::roundNearest(kr);
+        const float d = kr - k;
+        const bool ok = (d < 0.25f) & (d > -0.25f) & (k >= 0.0f) & (k <= maxK);
+        coarse[i] = (f + k) * period;
+        mask[i] = ok ? mask[i] : 0;
     }
 }
+SL_SIMD_DISPATCH(void, coarseRow,
+                 (const float* p1, const float* p2, const float* p3, float length, int beat12, int n, float* coarse,
+                  uchar* mask),
+                 (p1, p2, p3, length, beat12, n, coarse, mask))
 }  // namespace
 
 PhaseShiftHeterodyneEncoder::PhaseShiftHeterodyneEncoder(const CodecParams& p, PhaseShiftHeterodyneOptions o)
@@ -47,10 +71,9 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
     const int beat12 = per[0] - per[1];
     const float L = static_cast<float>(a.length);
     kernels::forRows(size.height, [&](int r0, int r1) {
-        kernels::RowScratch s(8, n);
+        kernels::RowScratch s(5, n);
         float *B = s.row(0), *tmp = s.row(1);
         float* ph[3] = {s.row(2), s.row(3), s.row(4)};
-        float *b12 = s.row(5), *b23 = s.row(6), *coord = s.row(7);
         std::vector<uchar> mxAll(n);
         std::vector<const uchar*> rows(N);
         for (int y = r0; y < r1; ++y) {
@@ -62,12 +85,7 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
                 kernels::phaseGroupRow(rows.data(), w, n, ph[g], B, nullptr, mxAll.data());
                 if (g > 0) kernels::thresholdMaskRow(B, 10.0f, n, m);  // group 0: in the final pass
             }
-            beatRow(ph[0], ph[1], n, b12);
-            beatRow(ph[1], ph[2], n, b23);
-            beatRow(b12, b23, n, tmp);  // one period: absolute
-            const float s1 = L / kernels::kTwoPi;
-            for (int i = 0; i < n; ++i) coord[i] = tmp[i] * s1;
-            kernels::unwrapRow(b12, coord, L / beat12, beat12 - 1, n, tmp, m);
+            coarseRow(ph[0], ph[1], ph[2], L, beat12, n, tmp, m);
             // Finest group, with its amplitude B for mask and shading.
             kernels::unwrapFinishRow(ph[0], tmp, L / per[0], per[0] - 1, B, 10.0f, 1.0f, mxAll.data(), L, n,
                                      out.coord.ptr<float>(y), m, out.shading.ptr<uchar>(y));
