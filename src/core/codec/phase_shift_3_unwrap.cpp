@@ -37,7 +37,7 @@ constexpr uchar kMasked = 4, kDone = 5, kDeferred = 6;
 // Per-thread work buffers, kept between calls: first-touching tens of MB of fresh memory per
 // sequence would cost more than the unwrapping itself.
 struct Scratch {
-    std::vector<float> phase, qual, dh, dv;
+    std::vector<float> qual, dh, dv;
     std::vector<uchar> state;
     std::vector<std::vector<int32_t>> rowSeeds;
     std::vector<int32_t> deferred[4];
@@ -50,15 +50,16 @@ Scratch& scratch() {
 // Row kernels, built for AVX-512, AVX2 + FMA and baseline x86-64 (util/simd_dispatch.h).
 // Quality of one inner row: q = largest wrapped difference to a valid 4-neighbour (0.5 when
 // none is valid or the pixel is masked). Branch-free.
-SL_SIMD_INLINE void qualityRowBody(const float* __restrict ph, const float* __restrict up,
+SL_SIMD_INLINE void qualityRowBody(const float* __restrict cr, const float* __restrict up,
                                    const float* __restrict dn, const uchar* __restrict v,
-                                   const uchar* __restrict vu, const uchar* __restrict vd, int w,
+                                   const uchar* __restrict vu, const uchar* __restrict vd, int w, float s,
                                    float* __restrict q, float* __restrict dh, float* __restrict dv) {
+    // cr, up, dn: the wrapped coordinate (px) of this row and its neighbours; s = cycles per px.
     for (int x = 1; x < w - 1; ++x) {
-        const float p = ph[x];
-        const float sl = wrapHalf(p - ph[x - 1]), su = wrapHalf(p - up[x]);
-        const float el = std::fabs(sl), er = std::fabs(wrapHalf(p - ph[x + 1]));
-        const float eu = std::fabs(su), ed = std::fabs(wrapHalf(p - dn[x]));
+        const float p = cr[x];
+        const float sl = wrapHalf((p - cr[x - 1]) * s), su = wrapHalf((p - up[x]) * s);
+        const float el = std::fabs(sl), er = std::fabs(wrapHalf((p - cr[x + 1]) * s));
+        const float eu = std::fabs(su), ed = std::fabs(wrapHalf((p - dn[x]) * s));
         // Validity as floats: float-only selects keep the wide-vector builds vectorised.
         const float fl = v[x - 1], fr = v[x + 1], fu = vu[x], fd = vd[x], fc = v[x];
         const float dl = fl > 0.f ? el : -1.f, dr = fr > 0.f ? er : -1.f;
@@ -83,18 +84,14 @@ SL_SIMD_INLINE void levelRowBody(const float* __restrict q, const uchar* __restr
     }
 }
 #define SL_QROW_ARGS                                                                              \
-    const float *__restrict ph, const float *__restrict up, const float *__restrict dn,          \
+    const float *__restrict cr, const float *__restrict up, const float *__restrict dn,          \
         const uchar *__restrict v, const uchar *__restrict vu, const uchar *__restrict vd, int w, \
-        float *__restrict q, float *__restrict dh, float *__restrict dv
-#define SL_QROW_CALL ph, up, dn, v, vu, vd, w, q, dh, dv
+        float s, float *__restrict q, float *__restrict dh, float *__restrict dv
+#define SL_QROW_CALL cr, up, dn, v, vu, vd, w, s, q, dh, dv
 #define SL_LROW_ARGS \
     const float *__restrict q, const uchar *__restrict v, int w, float t0, float t1, float t2, uchar *__restrict st
 #define SL_LROW_CALL q, v, w, t0, t1, t2, st
 SL_SIMD_DISPATCH(void, qualityRow, (SL_QROW_ARGS), (SL_QROW_CALL))
-// ph = coord · s.
-SL_SIMD_INLINE void scaleBody(const float* __restrict coord, int n, float s, float* __restrict ph) {
-    for (int i = 0; i < n; ++i) ph[i] = coord[i] * s;
-}
 // Histogram bin of each unwrapped pixel: floor(U) + 64, clamped to [0, 126]; 127 when the pixel
 // was not unwrapped.
 SL_SIMD_INLINE void binBody(const float* __restrict U, const uchar* __restrict st, int n, uchar* __restrict bin) {
@@ -116,7 +113,6 @@ SL_SIMD_INLINE void finishBody(const float* __restrict U, const uchar* __restric
         mask[i] = static_cast<uchar>(s == float(kDone) ? m : 0.f);
     }
 }
-SL_SIMD_DISPATCH(void, scale, (const float* __restrict coord, int n, float s, float* __restrict ph), (coord, n, s, ph))
 SL_SIMD_DISPATCH(void, bin, (const float* __restrict U, const uchar* __restrict st, int n, uchar* __restrict bin),
                  (U, st, n, bin))
 SL_SIMD_DISPATCH(void, finish,
@@ -124,6 +120,109 @@ SL_SIMD_DISPATCH(void, finish,
                   float* __restrict coord, uchar* __restrict mask),
                  (U, st, n, k, p, coord, mask))
 SL_SIMD_DISPATCH(void, levelRow, (SL_LROW_ARGS), (SL_LROW_CALL))
+
+// One level of the fill (pointers by value, so the compiler keeps them in registers).
+struct FillLevel {
+    uchar* st;
+    float* U;
+    const float* dh;  // wrapped difference to the left neighbour
+    const float* dv;  // wrapped difference to the upper neighbour
+    int32_t w;
+    int level;
+    std::vector<int32_t>* deferred;  // [4]
+};
+
+// Scan of the row at offset `off` (±w) next to the span [x0, x1] (pixel indices): a reachable
+// pixel of this level is unwrapped from its neighbour in the span and becomes a seed, one per
+// run (the rest of the run is reached by that seed's own extension); a reachable worse pixel
+// is unwrapped and deferred. Returns the number of new seeds.
+long scanRow(const FillLevel& f, int32_t x0, int32_t x1, int32_t off, std::vector<int32_t>& out) {
+    uchar* const st = f.st;
+    float* const U = f.U;
+    const float *const dh = f.dh, *const dv = f.dv;
+    const int L = f.level;
+    const bool down = off > 0;
+    long pushed = 0;
+    bool inRun = false;
+    for (int32_t i = x0; i <= x1; ++i) {
+        const int32_t j = i + off;
+        const int c = st[j];
+        if (c > 3) {
+            inRun = false;
+            continue;
+        }
+        if (c <= L && inRun && std::fabs(dh[j]) <= kMaxStep) continue;
+        const float d = down ? dv[j] : -dv[i];
+        if (std::fabs(d) > kMaxStep) {
+            inRun = false;
+            continue;
+        }
+        U[j] = U[i] + d;
+        if (c <= L) {
+            st[j] = kDone;
+            out.push_back(j);
+            ++pushed;
+            inRun = true;
+        } else {
+            st[j] = kDeferred;
+            f.deferred[c].push_back(j);
+            inRun = false;
+        }
+    }
+    return pushed;
+}
+
+// All seeds of one row: each is extended left and right along the row as far as the level
+// and the step limit allow (a worse pixel met on the way is unwrapped and deferred), then the
+// rows above and below the span are scanned. Returns the number of new seeds.
+long fillRow(const FillLevel& f, std::vector<int32_t>& seeds, std::vector<int32_t>& above,
+             std::vector<int32_t>& below) {
+    uchar* const st = f.st;
+    float* const U = f.U;
+    const float* const dh = f.dh;
+    const int L = f.level;
+    long pushed = 0;
+    while (!seeds.empty()) {
+        const int32_t sd = seeds.back();
+        seeds.pop_back();
+        int32_t x0 = sd, x1 = sd;
+        float u = U[sd];  // the running value stays in a register
+        for (;;) {
+            const int32_t j = x0 - 1;
+            const int c = st[j];
+            const float d = -dh[x0];
+            if (c > 3 || std::fabs(d) > kMaxStep) break;
+            u += d;
+            U[j] = u;
+            if (c > L) {
+                st[j] = kDeferred;
+                f.deferred[c].push_back(j);
+                break;
+            }
+            st[j] = kDone;
+            x0 = j;
+        }
+        u = U[sd];
+        for (;;) {
+            const int32_t j = x1 + 1;
+            const int c = st[j];
+            const float d = dh[j];
+            if (c > 3 || std::fabs(d) > kMaxStep) break;
+            u += d;
+            U[j] = u;
+            if (c > L) {
+                st[j] = kDeferred;
+                f.deferred[c].push_back(j);
+                break;
+            }
+            st[j] = kDone;
+            x1 = j;
+        }
+        pushed += scanRow(f, x0, x1, -f.w, above);
+        pushed += scanRow(f, x0, x1, f.w, below);
+    }
+    return pushed;
+}
 }  // namespace
 
 AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
@@ -146,14 +245,12 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     float* coord = m.coord.ptr<float>();  // continuous (freshly allocated)
 
     Scratch& sc = scratch();
-    sc.phase.resize(P);
     sc.qual.resize(P);
     sc.state.resize(P);
-    float *ph = sc.phase.data(), *qual = sc.qual.data();
+    float* qual = sc.qual.data();
     uchar* st = sc.state.data();
-    // Wrapped phase in cycles [0, 1).
+    // Phases are handled in cycles: coordinate / period.
     const float toCycles = static_cast<float>(1.0 / period);
-    scale(coord, static_cast<int>(P), toCycles, ph);
 
     // Quality (cycles, lower is better; 0.5 on the ring and at masked pixels) and the wrapped
     // differences to the left and upper neighbours, which the fill then only reads.
@@ -166,7 +263,7 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     std::fill(dv, dv + w, 0.f), std::fill(dv + P - w, dv + P, 0.f);
     for (int y = 1; y < h - 1; ++y) {
         const long r = static_cast<long>(y) * w;
-        qualityRow(ph + r, ph + r - w, ph + r + w, valid + r, valid + r - w, valid + r + w, w, qual + r,
+        qualityRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w, toCycles, qual + r,
                    dh + r, dv + r);
         qual[r] = qual[r + w - 1] = 0.5f;
         dh[r] = dh[r + w - 1] = dv[r] = dv[r + w - 1] = 0.f;
@@ -257,7 +354,7 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         for (auto& d : sc.deferred) d.clear();
         long pending = 0;
         const int32_t s = static_cast<int32_t>(seed);
-        U[s] = ph[s];
+        U[s] = coord[s] * toCycles;  // U is written over coord
         st[s] = kDone;
         rows[s / w].push_back(s), ++pending;
         for (int level = 0; level < 4; ++level) {
@@ -265,46 +362,11 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
                 st[j] = kDone;
                 rows[j / w].push_back(j), ++pending;
             }
-            const int L = level;
-            // Unwraps j from its neighbour i (wrapped difference d = φj − φi) when reachable;
-            // true when j joins this level.
-            auto reach = [&](int32_t j, int32_t i, float d) {
-                const int c = st[j];
-                if (c > 3) return false;
-                if (std::fabs(d) > kMaxStep) return false;
-                U[j] = U[i] + d;
-                if (c <= L) {
-                    st[j] = kDone;
-                    return true;
-                }
-                st[j] = kDeferred;
-                sc.deferred[c].push_back(j);
-                return false;
-            };
-            // Scan of the row at offset `off` next to the span [x0, x1] (pixel indices): one
-            // new seed per run of pixels reachable from the span.
-            auto scan = [&](int32_t x0, int32_t x1, int32_t off, std::vector<int32_t>& out) {
-                bool inRun = false;
-                for (int32_t i = x0; i <= x1; ++i) {
-                    const int32_t j = i + off;
-                    const int c = st[j];
-                    if (c <= L && inRun && std::fabs(dh[j]) <= kMaxStep) continue;
-                    inRun = reach(j, i, off > 0 ? dv[j] : -dv[i]);
-                    if (inRun) out.push_back(j), ++pending;
-                }
-            };
+            const FillLevel f{st, U, dh, dv, w, level, sc.deferred};
             auto processRow = [&](int y) {
-                std::vector<int32_t>& b = rows[y];
-                while (!b.empty()) {
-                    const int32_t sd = b.back();
-                    b.pop_back();
-                    --pending;
-                    int32_t x0 = sd, x1 = sd;
-                    while (reach(x0 - 1, x0, -dh[x0])) --x0;
-                    while (reach(x1 + 1, x1, dh[x1 + 1])) ++x1;
-                    scan(x0, x1, -w, rows[y - 1]);
-                    scan(x0, x1, w, rows[y + 1]);
-                }
+                if (rows[y].empty()) return;
+                pending -= static_cast<long>(rows[y].size());
+                pending += fillRow(f, rows[y], rows[y - 1], rows[y + 1]);
             };
             while (pending > 0) {
                 for (int y = 1; y < h - 1; ++y) processRow(y);
