@@ -159,6 +159,61 @@ SL_SIMD_DISPATCH(void, interpolateRow,
                   const float* rv, int n, float* out),
                  (code, mask, y, lp, lv, rp, rv, n, out))
 
+// All bit planes of one row in one pass (code, contrast counters in registers): bit = pattern
+// > inverse, Gray → binary, shading = the largest |pattern − inverse|, mask: at most one plane
+// below `threshold` (the one whose edge crosses the pixel) and code < length.
+template <int B>
+SL_SIMD_INLINE void bitPlanesFixed(const uchar* const* f, int n, int threshold, int length, uint16_t* __restrict code,
+                                   uchar* __restrict mask, uchar* __restrict shading) {
+    const uchar* __restrict r[2 * B];
+    for (int k = 0; k < 2 * B; ++k) r[k] = f[k];
+    for (int i = 0; i < n; ++i) {
+        unsigned c = 0;
+        int weak = 0, strong = 0;
+#pragma GCC unroll 16
+        for (int p = 0; p < B; ++p) {
+            const int a = r[2 * p][i], b = r[2 * p + 1][i];
+            const int d = a > b ? a - b : b - a;
+            c = (c << 1) | (a > b ? 1u : 0u);
+            weak += d < threshold ? 1 : 0;
+            strong = d > strong ? d : strong;
+        }
+        c ^= c >> 1;
+        c ^= c >> 2;
+        c ^= c >> 4;
+        c ^= c >> 8;
+        code[i] = static_cast<uint16_t>(c);
+        shading[i] = static_cast<uchar>(strong);
+        mask[i] = ((weak <= 1) & (strong >= threshold) & (static_cast<int>(c) < length)) ? 255 : 0;
+    }
+}
+
+SL_SIMD_INLINE void bitPlanesRowBody(const uchar* const* f, int bits, int n, int threshold, int length, uint16_t* code,
+                                     uchar* mask, uchar* shading) {
+    switch (bits) {
+        case 8: return bitPlanesFixed<8>(f, n, threshold, length, code, mask, shading);
+        case 9: return bitPlanesFixed<9>(f, n, threshold, length, code, mask, shading);
+        case 10: return bitPlanesFixed<10>(f, n, threshold, length, code, mask, shading);
+        case 11: return bitPlanesFixed<11>(f, n, threshold, length, code, mask, shading);
+        case 12: return bitPlanesFixed<12>(f, n, threshold, length, code, mask, shading);
+        default: break;
+    }
+    // Other plane counts: one plane at a time through the shared kernel.
+    std::vector<uint8_t> high(n, 0), weak(n, 0);
+    std::fill(code, code + n, uint16_t(0));
+    for (int p = 0; p < bits; ++p)
+        kernels::bitPlanePairRow(f[2 * p], f[2 * p + 1], n, threshold, code, weak.data(), high.data());
+    kernels::grayDecodeRow(code, n);
+    for (int i = 0; i < n; ++i) {
+        shading[i] = high[i];
+        mask[i] = (weak[i] <= 1 && high[i] >= threshold && code[i] < length) ? 255 : 0;
+    }
+}
+SL_SIMD_DISPATCH(void, bitPlanesRow,
+                 (const uchar* const* f, int bits, int n, int threshold, int length, uint16_t* code, uchar* mask,
+                  uchar* shading),
+                 (f, bits, n, threshold, length, code, mask, shading))
+
 }  // namespace
 
 AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
@@ -171,35 +226,25 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     out.shading.create(size, CV_8U);
     cv::Mat codes(size, CV_16U);
     // Bits, Gray decoding, contrast and mask of one camera row.
-    auto decodeRow = [&](int y, std::vector<uint8_t>& high, std::vector<uint8_t>& weak) {
-        uint16_t* code = codes.ptr<uint16_t>(y);
-        std::fill(code, code + w, uint16_t(0));
-        std::fill(high.begin(), high.end(), uint8_t(0));
-        std::fill(weak.begin(), weak.end(), uint8_t(0));
-        for (int p = 0; p < bits; ++p)
-            kernels::bitPlanePairRow(frames[2 * p].ptr<uchar>(y), frames[2 * p + 1].ptr<uchar>(y), w,
-                                     kMinContrast, code, weak.data(), high.data());
-        kernels::grayDecodeRow(code, w);
-        uchar* m = out.mask.ptr<uchar>(y);
-        uchar* sh = out.shading.ptr<uchar>(y);
-        for (int x = 0; x < w; ++x) {
-            sh[x] = high[x];
-            m[x] = (weak[x] <= 1 && high[x] >= kMinContrast && code[x] < a.length) ? 255 : 0;
-        }
+    auto decodeRow = [&](int y, std::vector<const uchar*>& rows) {
+        for (int k = 0; k < 2 * bits; ++k) rows[k] = frames[k].ptr<uchar>(y);
+        bitPlanesRow(rows.data(), bits, w, kMinContrast, a.length, codes.ptr<uint16_t>(y), out.mask.ptr<uchar>(y),
+                     out.shading.ptr<uchar>(y));
     };
     if (!a.vertical) {
         // Everything per camera row while its frames are in cache.
         kernels::forRows(h, [&](int r0, int r1) {
             // Pair x is (x, x + 1), x < w − 1; entry w − 1 is a sentinel (no edge, no change)
             // that stands for "no change before this pixel".
-            std::vector<uint8_t> high(w), weak(w), change(w, 0);
+            std::vector<uint8_t> change(w, 0);
+            std::vector<const uchar*> rows(2 * bits);
             std::vector<float> pos(w, 0.f), val(w, kNoEdge), base(w);
             std::vector<int16_t> flip(w), d0(w), d1(w);
             std::vector<int> last(w), next(w);
             std::vector<const uchar*> PA(bits), NA(bits), PB(bits), NB(bits);
             for (int x = 0; x < w; ++x) base[x] = static_cast<float>(x);
             for (int y = r0; y < r1; ++y) {
-                decodeRow(y, high, weak);
+                decodeRow(y, rows);
                 const uint16_t* code = codes.ptr<uint16_t>(y);
                 const uchar* m = out.mask.ptr<uchar>(y);
                 for (int p = 0; p < bits; ++p) {
@@ -216,8 +261,8 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     }
     // Vertical axis: edges between camera rows y and y + 1, vectorised across the row.
     kernels::forRows(h, [&](int r0, int r1) {
-        std::vector<uint8_t> high(w), weak(w);
-        for (int y = r0; y < r1; ++y) decodeRow(y, high, weak);
+        std::vector<const uchar*> rows(2 * bits);
+        for (int y = r0; y < r1; ++y) decodeRow(y, rows);
     });
     if (h < 2) {
         codes.convertTo(out.coord, CV_32F);
