@@ -114,14 +114,17 @@ SL_SIMD_INLINE void interpolateLineBody(const uint16_t* __restrict code, const u
                                         const float* __restrict pos, const float* __restrict val,
                                         const uchar* __restrict change, int n, int* __restrict last,
                                         int* __restrict next, float* __restrict out) {
+    // Selects by mask arithmetic: a data-dependent branch here would mispredict at every edge.
     int l = n - 1;
     for (int x = 0; x < n; ++x) {
         last[x] = l;
-        l = change[x] ? x : l;
+        const int c = -static_cast<int>(change[x] != 0);
+        l = (x & c) | (l & ~c);
     }
     int r = n - 1;
     for (int x = n - 1; x >= 0; --x) {
-        r = change[x] ? x : r;
+        const int c = -static_cast<int>(change[x] != 0);
+        r = (x & c) | (r & ~c);
         next[x] = r;
     }
     for (int x = 0; x < n; ++x) {
