@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "core/codec/phase_chain.h"
@@ -31,7 +32,8 @@ SL_SIMD_INLINE float wrapHalf(float d) {
 // fill from crossing an edge in two half steps (smooth surfaces change far less per pixel).
 constexpr float kMaxStep = 0.125f;  // π/4 in cycles
 constexpr int kBlock = 16;          // seed search block (px)
-// Fill state per pixel: 0..3 = quality level of a pixel still to unwrap, then:
+// Fill state per pixel: 0..3 = quality level of a pixel still to unwrap, then the settled
+// states below, which all have bit 2 set (scanRow tests eight states at once by it).
 constexpr uchar kMasked = 4, kDone = 5, kDeferred = 6;
 
 // Per-thread work buffers, kept between calls: first-touching tens of MB of fresh memory per
@@ -146,6 +148,17 @@ long scanRow(const FillLevel& f, int32_t x0, int32_t x1, int32_t off, std::vecto
     bool inRun = false;
     for (int32_t i = x0; i <= x1; ++i) {
         const int32_t j = i + off;
+        // Eight settled pixels at once (states 4..6 all have bit 2 set, 0..3 none): typically
+        // the row the sweep came from.
+        if (i + 8 <= x1 + 1) {
+            uint64_t word;
+            std::memcpy(&word, st + j, 8);
+            if ((word & 0x0404040404040404ull) == 0x0404040404040404ull) {
+                inRun = false;
+                i += 7;
+                continue;
+            }
+        }
         const int c = st[j];
         if (c > 3) {
             inRun = false;
