@@ -10,6 +10,7 @@
 #include <random>
 
 #include <benchmark/benchmark.h>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -42,20 +43,41 @@ sl::CalibrationData calibration() {
     return c;
 }
 
-sl::FrameSequence synthesize(const sl::Encoder& enc, cv::Size cam) {
+// Frames of a gently curved surface seen through the benchmark calibration, so that column and
+// row codes are consistent with it and "both" triangulates like a real capture: each camera
+// pixel's ray meets the surface z = 450 + 40·sin(x/150)·cos(y/120) mm, and the point is
+// projected into the projector with its distortion.
+sl::FrameSequence synthesize(const sl::Encoder& enc, const sl::CalibrationData& cal) {
+    const cv::Size cam = cal.frameSize();
+    std::vector<cv::Point2f> pix;
+    pix.reserve(cam.area());
+    for (int y = 0; y < cam.height; ++y)
+        for (int x = 0; x < cam.width; ++x) pix.emplace_back(float(x), float(y));
+    std::vector<cv::Point2f> rays;
+    cv::undistortPoints(pix, rays, cal.Kc, cal.kc);
+    std::vector<cv::Point3f> pts(rays.size());
+    for (size_t i = 0; i < rays.size(); ++i) {
+        double z = 450;
+        for (int it = 0; it < 4; ++it)  // fixed point on the surface height along the ray
+            z = 450 + 40 * std::sin(rays[i].x * z / 150) * std::cos(rays[i].y * z / 120);
+        pts[i] = cv::Point3f(float(rays[i].x * z), float(rays[i].y * z), float(z));
+    }
+    std::vector<cv::Point2f> proj;
+    cv::Mat rvec;
+    cv::Rodrigues(cv::Mat(cal.Rp), rvec);
+    cv::projectPoints(pts, rvec, cv::Mat(cal.Tp), cal.Kp, cal.kp, proj);
     cv::Mat mapx(cam, CV_32F), mapy(cam, CV_32F);
-    const int W = enc.params().screenCols, H = enc.params().screenRows;
     for (int y = 0; y < cam.height; ++y)
         for (int x = 0; x < cam.width; ++x) {
-            const float fx = static_cast<float>(x) / cam.width, fy = static_cast<float>(y) / cam.height;
-            mapx.at<float>(y, x) = (0.1f + 0.8f * fx + 0.02f * std::sin(6 * fy)) * W;
-            mapy.at<float>(y, x) = (0.1f + 0.8f * fy + 0.02f * std::sin(5 * fx)) * H;
+            const cv::Point2f& q = proj[size_t(y) * cam.width + x];
+            mapx.at<float>(y, x) = q.x;
+            mapy.at<float>(y, x) = q.y;
         }
     std::mt19937 rng(7);
     sl::FrameSequence frames;
     for (int k = 0; k < enc.numPatterns(); ++k) {
         cv::Mat f;
-        cv::remap(enc.fullPattern(k), f, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+        cv::remap(enc.fullPattern(k), f, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
         cv::Mat noise(cam, CV_8S);
         cv::randn(noise, 0, 2);
         cv::Mat g;
@@ -87,7 +109,7 @@ struct Fixture {
         else
             f = synthesize(*sl::CodecRegistry::instance().createEncoder(
                                codec, {cal.screenResX, cal.screenResY, dir}),
-                           cal.frameSize());
+                           cal);
         return cache.emplace(key, std::move(f)).first->second;
     }
 };
