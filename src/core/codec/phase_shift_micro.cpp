@@ -12,6 +12,7 @@
 
 #include "core/codec/phase_kernels.h"
 #include "core/error.h"
+#include "core/util/simd_dispatch.h"
 
 namespace sl {
 
@@ -34,9 +35,9 @@ struct MicroTables {
     // The likelihood score of the linear decoder (see pass B): regressors t_j of the twelve
     // frames for candidate k, the three shifted frames' part being the same for every k.
     std::vector<float> Ts;      // [bin][i][k]: ±T with the frame's sign (the regressor t_{3+i})
+    std::vector<int16_t> Tq;    // [bin][pair][k][2]: Ts·2¹⁴ of frames 2·pair and 2·pair + 1 (pair 4: frame 8, 0)
     std::vector<float> St;      // [bin][k]: Σ_j t_j over the twelve frames
-    std::vector<float> invDen;  // [bin][k]: 1 / (Σ_j t_j² − (Σ_j t_j)²/12)
-    std::vector<float> pen;     // [bin][k]: 0, or −3e38 for padding candidates
+    std::vector<float> invDen;  // [bin][k]: 1 / (Σ_j t_j² − (Σ_j t_j)²/12), 0 for padding
 };
 
 // Candidate j is period k = j − 1, for k = −1 … ⌈L/p0⌉: one period beyond each end of the axis.
@@ -54,9 +55,9 @@ MicroTables makeTables(int L) {
     t.T.assign(static_cast<size_t>(kBins) * 9 * t.Kpad, 0.0f);
     t.half.assign(static_cast<size_t>(kBins) * t.Kpad, 1e6f);
     t.Ts.assign(t.T.size(), 0.0f);
+    t.Tq.assign(static_cast<size_t>(kBins) * 5 * t.Kpad * 2, 0);
     t.St.assign(t.half.size(), 0.0f);
     t.invDen.assign(t.half.size(), 0.0f);
-    t.pen.assign(t.half.size(), -3e38f);
     static const double sign[9] = {-1, 1, -1, 1, -1, 1, -1, 1, -1};
     for (int b = 0; b < kBins; ++b) {
         const double c0 = (b + 0.5) * p[0] / kBins;
@@ -68,6 +69,8 @@ MicroTables makeTables(int L) {
                 const float v = static_cast<float>(cv);
                 t.T[(static_cast<size_t>(b) * 9 + i) * t.Kpad + k] = v;
                 t.Ts[(static_cast<size_t>(b) * 9 + i) * t.Kpad + k] = static_cast<float>(sign[i] * cv);
+                t.Tq[((static_cast<size_t>(b) * 5 + i / 2) * t.Kpad + k) * 2 + i % 2] =
+                    static_cast<int16_t>(std::lround(sign[i] * cv * 16384.0));
                 h += cv * cv;
                 st += sign[i] * cv;
             }
@@ -76,7 +79,6 @@ MicroTables makeTables(int L) {
             // The shifted frames add Σ cos(θ0 + 2πj/3) = 0 and Σ cos² = 3/2.
             t.St[bk] = static_cast<float>(st);
             t.invDen[bk] = static_cast<float>(1.0 / (h + 1.5 - st * st / 12));
-            t.pen[bk] = 0.0f;
         }
     }
     return t;
@@ -186,6 +188,7 @@ bool gammaPixel(const uchar* const* I, int x, float measured, const GammaModel& 
 struct RowBuffers {
     float *A, *B, *theta, *mean, *syy, *s1, *s2, *u, *y[9];
     int *bin, *k;
+    int32_t* yp[5];  // frames 3 + 2p and 4 + 2p as int16 pairs (pass B's VNNI path)
     uchar* valid;
 };
 
@@ -227,6 +230,10 @@ inline __attribute__((always_inline)) void microMomentBody(const uchar* __restri
         valid[x] = f[x] < 255 ? valid[x] : 0;
     }
 }
+inline __attribute__((always_inline)) void microPairBody(const uchar* __restrict a, const uchar* __restrict b, int n,
+                                                         int32_t* __restrict out) {
+    for (int x = 0; x < n; ++x) out[x] = static_cast<int32_t>(a[x]) | (b ? static_cast<int32_t>(b[x]) << 16 : 0);
+}
 inline __attribute__((always_inline)) void microScaleBody(float* __restrict v, float s, int n) {
     for (int x = 0; x < n; ++x) v[x] *= s;
 }
@@ -238,14 +245,15 @@ inline __attribute__((always_inline)) void microPassABody(SL_MICRO_A_ARGS) {
     microBinBody(r.theta, r.B, I[0], I[1], I[2], binScale, n, r.bin, shading, r.valid);
     for (int j = 0; j < 12; ++j) microMomentBody(I[j], j == 0, n, r.mean, r.syy, r.valid, j < 3 ? nullptr : r.y[j - 3]);
     microScaleBody(r.mean, 1.0f / 12, n);
+    for (int p = 0; p < 5; ++p) microPairBody(I[3 + 2 * p], p < 4 ? I[4 + 2 * p] : nullptr, n, r.yp[p]);
 }
 
 // Pass B (per pixel): the period candidate. For candidate k the model of the twelve frames is
 // I_j = A + B·t_j with known regressors t_j (cos(θ0 + 2πj/3) for the shifted frames, ±cos of the
 // candidate's column for the single frames) and A, B free: the least-squares fit leaves
 //   RSS_k = Σ(I − Ī)² − q_k²/den_k,  q_k = Σ_j I_j t_j − Ī·Σ_j t_j,  den_k = Σ t² − (Σ t)²/12,
-// so the candidate of maximum score_k = q_k·|q_k|/den_k (q_k > 0: B > 0) is the maximum-likelihood
-// one. Σ_j I_j t_j over the shifted frames is 3B/2 for every k. Writes k, score_1 and score_2 (the
+// so the candidate of maximum score_k = max(q_k, 0)²/den_k is the maximum-likelihood one with a
+// positive gain B (q_k ≤ 0 would need B ≤ 0 and scores 0). Σ_j I_j t_j over the shifted frames is 3B/2 for every k. Writes k, score_1 and score_2 (the
 // runner-up).
 inline int bestTwoScores(const MicroTables& tab, int bin, const float* y, float mean, float s3,
                          float& s1, float& s2) {
@@ -253,11 +261,12 @@ inline int bestTwoScores(const MicroTables& tab, int bin, const float* y, float 
     const float* T = tab.Ts.data() + static_cast<size_t>(bin) * 9 * KP;
     const size_t o = static_cast<size_t>(bin) * KP;
     int best = 0;
-    s1 = -3e38f, s2 = -3e38f;
+    s1 = -1.0f, s2 = -1.0f;
     for (int k = 0; k < KP; ++k) {
         float q = s3 - tab.St[o + k] * mean;
         for (int i = 0; i < 9; ++i) q += y[i] * T[i * KP + k];
-        const float sc = q * std::fabs(q) * tab.invDen[o + k] + tab.pen[o + k];
+        const float qp = q > 0 ? q : 0.0f;
+        const float sc = qp * qp * tab.invDen[o + k];
         if (sc > s1) s2 = s1, s1 = sc, best = k;
         else if (sc > s2) s2 = sc;
     }
@@ -348,7 +357,7 @@ inline __attribute__((always_inline)) void microMaskBody(const float* __restrict
         const float b2 = B[x] * B[x];
         const float rss = syy[x] - 12.0f * mean[x] * mean[x] - s1[x];
         const float var = alpha * mean[x] + beta;
-        const bool ok = (valid[x] != 0) & (rss < 0.9f * b2) & (s1[x] - s2[x] > kMarginSigma2 * var) &
+        const bool ok = (valid[x] != 0) & (s1[x] > 0.0f) & (rss < 0.9f * b2) & (s1[x] - s2[x] > kMarginSigma2 * var) &
                         (coord[x] == 0.0f) & (u[x] < edge) & (u[x] >= -0.5f);
         mask[x] = ok ? 255 : 0;
         coord[x] = ok ? u[x] : 0.0f;
@@ -380,100 +389,166 @@ void microPassBBase(const uchar* const* I, const MicroTables& tab, int n, const 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #pragma GCC push_options
 #pragma GCC optimize("fp-contract=fast")
-__attribute__((target("avx2,fma"))) void microPassAAvx2(SL_MICRO_A_ARGS) { microPassABody(SL_MICRO_A_CALL); }
-__attribute__((target("avx2,fma"))) void microPassCAvx2(SL_MICRO_C_ARGS) { microPassCBody(SL_MICRO_C_CALL); }
 __attribute__((target("avx2,fma"), always_inline)) inline __m256i hmaxKey(__m256i m) {
     __m256i t = _mm256_max_epi32(m, _mm256_permute2x128_si256(m, m, 1));
     t = _mm256_max_epi32(t, _mm256_shuffle_epi32(t, _MM_SHUFFLE(1, 0, 3, 2)));
     return _mm256_max_epi32(t, _mm256_shuffle_epi32(t, _MM_SHUFFLE(2, 3, 0, 1)));
 }
-inline float keyToFloat(int key) {
-    const int32_t b = key >= 0 ? key : (key ^ 0x7fffffff);
+inline float keyToFloat(int key) {  // keys are non-negative scores with the index in bits 0-4
     float f;
-    std::memcpy(&f, &b, sizeof f);
+    std::memcpy(&f, &key, sizeof f);
     return f;
 }
-// Pass B with AVX2: the scores of all candidates of one pixel in KP/8 registers.
+// Pass B with AVX2 / AVX-512: the scores of all candidates of one pixel in KP/8 (KP/16)
+// registers. Scores become order-preserving integer keys with the candidate index in the low 5
+// bits (2⁻¹⁸ of the score, far below the margin test's resolution): top two per lane, then
+// across lanes, with no index search.
 template <int KP>
-__attribute__((target("avx2,fma"))) void microPassBAvx2T(const uchar* const*, const MicroTables& tab, int n,
-                                                         const RowBuffers& r) {
+__attribute__((target("avx2,fma"))) void microPassBAvx2T(const MicroTables& tab, int n, const RowBuffers& r) {
     constexpr int R = KP / 8;
-    const __m256 absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
-    const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    const __m256i lowest = _mm256_set1_epi32(INT32_MIN), low31 = _mm256_set1_epi32(0x7fffffff);
-    const __m256i clear5 = _mm256_set1_epi32(~31);
+    const __m256i lowest = _mm256_set1_epi32(INT32_MIN), clear5 = _mm256_set1_epi32(~31);
+    __m256i idx[R];
+    for (int j = 0; j < R; ++j) idx[j] = _mm256_setr_epi32(8 * j, 8 * j + 1, 8 * j + 2, 8 * j + 3, 8 * j + 4, 8 * j + 5, 8 * j + 6, 8 * j + 7);
+    const float *Ts = tab.Ts.data(), *St = tab.St.data(), *invDen = tab.invDen.data();
+    const float* y[9];
+    for (int i = 0; i < 9; ++i) y[i] = r.y[i];
+    const float *meanRow = r.mean, *bRow = r.B;
+    const int* binRow = r.bin;
+    const uchar* valid = r.valid;
+    int* kOut = r.k;
+    float *s1Out = r.s1, *s2Out = r.s2;
     for (int x = 0; x < n; ++x) {
-        if (!r.valid[x]) {
-            r.k[x] = 0, r.s1[x] = 0, r.s2[x] = 0;
+        if (!valid[x]) {
+            kOut[x] = 0, s1Out[x] = 0, s2Out[x] = 0;
             continue;
         }
-        const size_t o = static_cast<size_t>(r.bin[x]) * KP;
-        const float* T = tab.Ts.data() + o * 9;
-        const __m256 mean = _mm256_set1_ps(r.mean[x]), s3 = _mm256_set1_ps(1.5f * r.B[x]);
+        const size_t o = static_cast<size_t>(binRow[x]) * KP;
+        const float* T = Ts + o * 9;
+        const __m256 mean = _mm256_set1_ps(meanRow[x]), s3 = _mm256_set1_ps(1.5f * bRow[x]);
         __m256 q[R];
-        for (int j = 0; j < R; ++j) q[j] = _mm256_fnmadd_ps(_mm256_loadu_ps(tab.St.data() + o + 8 * j), mean, s3);
+        for (int j = 0; j < R; ++j) q[j] = _mm256_fnmadd_ps(_mm256_loadu_ps(St + o + 8 * j), mean, s3);
         for (int i = 0; i < 9; ++i) {
-            const __m256 y = _mm256_broadcast_ss(r.y[i] + x);
-            for (int j = 0; j < R; ++j) q[j] = _mm256_fmadd_ps(y, _mm256_loadu_ps(T + i * KP + 8 * j), q[j]);
+            const __m256 yv = _mm256_broadcast_ss(y[i] + x);
+            for (int j = 0; j < R; ++j) q[j] = _mm256_fmadd_ps(yv, _mm256_loadu_ps(T + i * KP + 8 * j), q[j]);
         }
-        // Scores as order-preserving integer keys with the candidate index in the low 5 bits
-        // (2⁻¹⁸ of the score, far below the margin test's resolution): top two per lane, then
-        // across lanes, with no index search.
         __m256i k1 = lowest, k2 = lowest;
         for (int j = 0; j < R; ++j) {
-            const __m256 qa = _mm256_mul_ps(q[j], _mm256_and_ps(q[j], absMask));
-            const __m256 v = _mm256_fmadd_ps(qa, _mm256_loadu_ps(tab.invDen.data() + o + 8 * j),
-                                             _mm256_loadu_ps(tab.pen.data() + o + 8 * j));
-            const __m256i bits = _mm256_castps_si256(v);
-            __m256i key = _mm256_xor_si256(bits, _mm256_and_si256(_mm256_srai_epi32(bits, 31), low31));
-            key = _mm256_or_si256(_mm256_and_si256(key, clear5), _mm256_add_epi32(iota, _mm256_set1_epi32(8 * j)));
+            // q ≤ 0 (a negative gain) is no fit: score 0, like the padding (invDen = 0).
+            const __m256 qp = _mm256_max_ps(q[j], _mm256_setzero_ps());
+            const __m256 v = _mm256_mul_ps(_mm256_mul_ps(qp, qp), _mm256_loadu_ps(invDen + o + 8 * j));
+            // Non-negative floats order like their bit patterns.
+            const __m256i key = _mm256_or_si256(_mm256_and_si256(_mm256_castps_si256(v), clear5), idx[j]);
             k2 = _mm256_max_epi32(k2, _mm256_min_epi32(k1, key));
             k1 = _mm256_max_epi32(k1, key);
         }
+        // Across lanes: the best key, then the best of the other lanes and of the runners-up.
         const __m256i best = hmaxKey(k1);
         const __m256i rest = _mm256_blendv_epi8(k1, lowest, _mm256_cmpeq_epi32(k1, best));
         const int b1 = _mm256_cvtsi256_si32(best);
-        const int b2 = std::max(_mm256_cvtsi256_si32(hmaxKey(rest)), _mm256_cvtsi256_si32(hmaxKey(k2)));
-        r.k[x] = b1 & 31;
-        r.s1[x] = keyToFloat(b1);
-        r.s2[x] = keyToFloat(b2);
+        const int b2 = _mm256_cvtsi256_si32(hmaxKey(_mm256_max_epi32(rest, k2)));
+        kOut[x] = b1 & 31;
+        s1Out[x] = keyToFloat(b1);
+        s2Out[x] = keyToFloat(b2);
     }
 }
-#pragma GCC pop_options
-bool haveAvx2Fma() {
+// Pass B with AVX-512 VNNI on 256-bit vectors: Σ_i y_i·t_ik as int16 pairs (tables scaled by 2¹⁴,
+// error below 10⁻⁴ DN), five dot-product instructions per eight candidates instead of nine FMAs.
+template <int KP>
+__attribute__((target("avx2,fma,avx512f,avx512vl,avx512vnni"))) void microPassBVnniT(const MicroTables& tab, int n,
+                                                                                   const RowBuffers& r) {
+    constexpr int R = KP / 8;
+    const __m256i lowest = _mm256_set1_epi32(INT32_MIN), clear5 = _mm256_set1_epi32(~31);
+    __m256i idx[R];
+    for (int j = 0; j < R; ++j) idx[j] = _mm256_setr_epi32(8 * j, 8 * j + 1, 8 * j + 2, 8 * j + 3, 8 * j + 4, 8 * j + 5, 8 * j + 6, 8 * j + 7);
+    const int16_t* Tq = tab.Tq.data();
+    const float *St = tab.St.data(), *invDen = tab.invDen.data();
+    const int32_t* yp[5];
+    for (int p = 0; p < 5; ++p) yp[p] = r.yp[p];
+    const float *meanRow = r.mean, *bRow = r.B;
+    const int* binRow = r.bin;
+    const uchar* valid = r.valid;
+    int* kOut = r.k;
+    float *s1Out = r.s1, *s2Out = r.s2;
+    const __m256 scale = _mm256_set1_ps(1.0f / 16384);
+    for (int x = 0; x < n; ++x) {
+        if (!valid[x]) {
+            kOut[x] = 0, s1Out[x] = 0, s2Out[x] = 0;
+            continue;
+        }
+        const size_t o = static_cast<size_t>(binRow[x]) * KP;
+        const int16_t* T = Tq + o * 10;
+        // Two partial sums per register (shorter dependency chains).
+        __m256i acc[R], acc2[R];
+        for (int j = 0; j < R; ++j) acc[j] = _mm256_setzero_si256(), acc2[j] = _mm256_setzero_si256();
+        for (int p = 0; p < 5; ++p) {
+            const __m256i yv = _mm256_set1_epi32(yp[p][x]);
+            for (int j = 0; j < R; ++j) {
+                const __m256i t = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(T + (p * KP + 8 * j) * 2));
+                if (p % 2) acc2[j] = _mm256_dpwssd_epi32(acc2[j], yv, t);
+                else acc[j] = _mm256_dpwssd_epi32(acc[j], yv, t);
+            }
+        }
+        for (int j = 0; j < R; ++j) acc[j] = _mm256_add_epi32(acc[j], acc2[j]);
+        const __m256 mean = _mm256_set1_ps(meanRow[x]), s3 = _mm256_set1_ps(1.5f * bRow[x]);
+        __m256i k1 = lowest, k2 = lowest;
+        for (int j = 0; j < R; ++j) {
+            const __m256 q = _mm256_fmadd_ps(_mm256_cvtepi32_ps(acc[j]), scale,
+                                             _mm256_fnmadd_ps(_mm256_loadu_ps(St + o + 8 * j), mean, s3));
+            const __m256 qp = _mm256_max_ps(q, _mm256_setzero_ps());
+            const __m256 v = _mm256_mul_ps(_mm256_mul_ps(qp, qp), _mm256_loadu_ps(invDen + o + 8 * j));
+            const __m256i key = _mm256_or_si256(_mm256_and_si256(_mm256_castps_si256(v), clear5), idx[j]);
+            k2 = _mm256_max_epi32(k2, _mm256_min_epi32(k1, key));
+            k1 = _mm256_max_epi32(k1, key);
+        }
+        // Top two across lanes in one tree: (a1, a2) ∪ (b1, b2) → (max(a1, b1), max(min(a1, b1), a2, b2)).
+        {
+            __m256i b1v = _mm256_permute2x128_si256(k1, k1, 1), b2v = _mm256_permute2x128_si256(k2, k2, 1);
+            k2 = _mm256_max_epi32(_mm256_min_epi32(k1, b1v), _mm256_max_epi32(k2, b2v));
+            k1 = _mm256_max_epi32(k1, b1v);
+            b1v = _mm256_shuffle_epi32(k1, _MM_SHUFFLE(1, 0, 3, 2)), b2v = _mm256_shuffle_epi32(k2, _MM_SHUFFLE(1, 0, 3, 2));
+            k2 = _mm256_max_epi32(_mm256_min_epi32(k1, b1v), _mm256_max_epi32(k2, b2v));
+            k1 = _mm256_max_epi32(k1, b1v);
+            b1v = _mm256_shuffle_epi32(k1, _MM_SHUFFLE(2, 3, 0, 1)), b2v = _mm256_shuffle_epi32(k2, _MM_SHUFFLE(2, 3, 0, 1));
+            k2 = _mm256_max_epi32(_mm256_min_epi32(k1, b1v), _mm256_max_epi32(k2, b2v));
+            k1 = _mm256_max_epi32(k1, b1v);
+        }
+        const int b1 = _mm256_cvtsi256_si32(k1);
+        const int b2 = _mm256_cvtsi256_si32(k2);
+        kOut[x] = b1 & 31;
+        s1Out[x] = keyToFloat(b1);
+        s2Out[x] = keyToFloat(b2);
+    }
+}
+bool haveVnni() {
     static const bool yes = [] {
         __builtin_cpu_init();
-        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+        return __builtin_cpu_supports("avx512vnni") && __builtin_cpu_supports("avx512vl");
     }();
     return yes;
 }
+#pragma GCC pop_options
 #endif
 
-void microPassA(SL_MICRO_A_ARGS) {
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-    if (haveAvx2Fma()) return microPassAAvx2(SL_MICRO_A_CALL);
-#endif
-    microPassABody(SL_MICRO_A_CALL);
-}
 void microPassB(const uchar* const* I, const MicroTables& tab, int n, const RowBuffers& r) {
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-    if (haveAvx2Fma()) {
+    const int level = simd::activeLevel();
+    if (level >= 2 && haveVnni() && tab.Kpad == 32) return microPassBVnniT<32>(tab, n, r);
+    if (level >= 2 && haveVnni() && tab.Kpad == 16) return microPassBVnniT<16>(tab, n, r);
+    if (level >= 1) {
         switch (tab.Kpad) {
-            case 32: return microPassBAvx2T<32>(I, tab, n, r);
-            case 24: return microPassBAvx2T<24>(I, tab, n, r);
-            case 16: return microPassBAvx2T<16>(I, tab, n, r);
-            default: return microPassBAvx2T<8>(I, tab, n, r);
+            case 32: return microPassBAvx2T<32>(tab, n, r);
+            case 24: return microPassBAvx2T<24>(tab, n, r);
+            case 16: return microPassBAvx2T<16>(tab, n, r);
+            default: return microPassBAvx2T<8>(tab, n, r);
         }
     }
 #endif
     microPassBBase(I, tab, n, r);
 }
-void microPassC(SL_MICRO_C_ARGS) {
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-    if (haveAvx2Fma()) return microPassCAvx2(SL_MICRO_C_CALL);
-#endif
-    microPassCBody(SL_MICRO_C_CALL);
-}
+
+// Passes A and C: AVX-512, AVX2 + FMA or baseline builds of the bodies, picked at run time.
+SL_SIMD_DISPATCH(void, microPassA, (SL_MICRO_A_ARGS), (SL_MICRO_A_CALL))
+SL_SIMD_DISPATCH(void, microPassC, (SL_MICRO_C_ARGS), (SL_MICRO_C_CALL))
 
 // Per-stripe scratch for the row passes.
 struct RowScratchMicro {
@@ -481,12 +556,13 @@ struct RowScratchMicro {
     std::vector<int> i;
     std::vector<uchar> u8;
     RowBuffers r;
-    explicit RowScratchMicro(int n) : f(static_cast<size_t>(17) * n), i(static_cast<size_t>(2) * n), u8(n) {
+    explicit RowScratchMicro(int n) : f(static_cast<size_t>(17) * n), i(static_cast<size_t>(7) * n), u8(n) {
         float* p = f.data();
         for (int k = 0; k < 9; ++k) r.y[k] = p + (8 + k) * n;
         r.A = p, r.B = p + n, r.theta = p + 2 * n, r.mean = p + 3 * n, r.syy = p + 4 * n;
         r.s1 = p + 5 * n, r.s2 = p + 6 * n, r.u = p + 7 * n;
         r.bin = i.data(), r.k = i.data() + n;
+        for (int k = 0; k < 5; ++k) r.yp[k] = i.data() + (2 + k) * n;
         r.valid = u8.data();
     }
 };
@@ -626,30 +702,36 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     }
     const bool linear = gamma == 1.0;
     const GammaModel gm(gamma);
+    // Rows are processed in chunks of 256 pixels, so that the passes' scratch (~25 kB) stays in
+    // the L1 cache between them.
+    constexpr int kChunk = 256;
     kernels::forRows(size.height, [&](int r0, int r1) {
-        RowScratchMicro s(n);
+        RowScratchMicro s(kChunk);
         for (int y = r0; y < r1; ++y) {
-            const uchar* I[12];
-            for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(y);
-            float* u = out.coord.ptr<float>(y);
-            uchar* m = out.mask.ptr<uchar>(y);
-            microPassA(I, n, binScale, s.r, out.shading.ptr<uchar>(y));
-            if (linear) {
-                microPassB(I, tab, n, s.r);
-                microPassC(n, p0, float(a.length), st.noise, s.r, u, m);
-                continue;
-            }
-            // Non-linear projector: per-pixel linearisation through the fitted γ (no refinement:
-            // the twelve-frame model above is linear in the pattern).
-            for (int x = 0; x < n; ++x) {
-                float theta = 0, d1 = 1e9f, d2 = 1e9f;
-                int best = 0;
-                const bool ok = s.r.valid[x] &&
-                                gammaPixel(I, x, s.r.theta[x], gm, tab, binScale, theta, best, d1, d2);
-                const float coord = (theta / kernels::kTwoPi + best - 1) * p0;
-                const bool good = ok && d1 < 0.9f && coord < a.length - 0.5f && coord >= -0.5f;
-                u[x] = good ? coord : 0.0f;
-                m[x] = good ? 255 : 0;
+            for (int x0 = 0; x0 < n; x0 += kChunk) {
+                const int len = std::min(kChunk, n - x0);
+                const uchar* I[12];
+                for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(y) + x0;
+                float* u = out.coord.ptr<float>(y) + x0;
+                uchar* m = out.mask.ptr<uchar>(y) + x0;
+                microPassA(I, len, binScale, s.r, out.shading.ptr<uchar>(y) + x0);
+                if (linear) {
+                    microPassB(I, tab, len, s.r);
+                    microPassC(len, p0, float(a.length), st.noise, s.r, u, m);
+                    continue;
+                }
+                // Non-linear projector: per-pixel linearisation through the fitted γ (no
+                // refinement: the twelve-frame model above is linear in the pattern).
+                for (int x = 0; x < len; ++x) {
+                    float theta = 0, d1 = 1e9f, d2 = 1e9f;
+                    int best = 0;
+                    const bool ok = s.r.valid[x] &&
+                                    gammaPixel(I, x, s.r.theta[x], gm, tab, binScale, theta, best, d1, d2);
+                    const float coord = (theta / kernels::kTwoPi + best - 1) * p0;
+                    const bool good = ok && d1 < 0.9f && coord < a.length - 0.5f && coord >= -0.5f;
+                    u[x] = good ? coord : 0.0f;
+                    m[x] = good ? 255 : 0;
+                }
             }
         }
     });

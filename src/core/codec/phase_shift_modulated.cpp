@@ -11,6 +11,7 @@
 #include "core/codec/axis_codec.h"
 #include "core/codec/phase_kernels.h"
 #include "core/error.h"
+#include "core/util/simd_dispatch.h"
 
 namespace sl {
 
@@ -103,7 +104,8 @@ inline __attribute__((always_inline)) void modulatedPass2Body(SL_MOD_PASS2_ARGS)
     }
 }
 
-// Both passes are compiled for AVX2 + FMA and for baseline x86-64 and chosen once at run time.
+// Both passes are compiled for AVX2 + FMA and for baseline x86-64 and chosen at run time
+// (simd::activeLevel, so tests can force the baseline build).
 // Pass 1 is written with AVX2 intrinsics: its five square roots and two divisions per pixel
 // limit an auto-vectorised loop, so they use the hardware approximations refined by one Newton
 // step (relative error ~1e-7, far below the frames' noise).
@@ -192,18 +194,11 @@ __attribute__((target("avx2,fma"))) void modulatedPass2Avx2(SL_MOD_PASS2_ARGS) {
 #pragma GCC pop_options
 void modulatedPass1Base(SL_MOD_PASS1_ARGS) { modulatedPass1Body(SL_MOD_PASS1_CALL); }
 void modulatedPass2Base(SL_MOD_PASS2_ARGS) { modulatedPass2Body(SL_MOD_PASS2_CALL); }
-bool haveAvx2Fma() {
-    static const bool yes = [] {
-        __builtin_cpu_init();
-        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-    }();
-    return yes;
-}
 void modulatedPass1(SL_MOD_PASS1_ARGS) {
-    haveAvx2Fma() ? modulatedPass1Avx2(SL_MOD_PASS1_CALL) : modulatedPass1Base(SL_MOD_PASS1_CALL);
+    simd::activeLevel() >= 1 ? modulatedPass1Avx2(SL_MOD_PASS1_CALL) : modulatedPass1Base(SL_MOD_PASS1_CALL);
 }
 void modulatedPass2(SL_MOD_PASS2_ARGS) {
-    haveAvx2Fma() ? modulatedPass2Avx2(SL_MOD_PASS2_CALL) : modulatedPass2Base(SL_MOD_PASS2_CALL);
+    simd::activeLevel() >= 1 ? modulatedPass2Avx2(SL_MOD_PASS2_CALL) : modulatedPass2Base(SL_MOD_PASS2_CALL);
 }
 #else
 void modulatedPass1(SL_MOD_PASS1_ARGS) { modulatedPass1Body(SL_MOD_PASS1_CALL); }
