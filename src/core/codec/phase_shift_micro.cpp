@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <vector>
 
 #if defined(__x86_64__)
@@ -194,13 +197,16 @@ struct RowBuffers {
 
 inline __attribute__((always_inline)) void microPhaseBody(const uchar* __restrict f0, const uchar* __restrict f1,
                                                           const uchar* __restrict f2, int n, float* __restrict A,
-                                                          float* __restrict B, float* __restrict th) {
+                                                          float* __restrict B, float* __restrict th,
+                                                          float* __restrict sum, float* __restrict sq) {
     for (int x = 0; x < n; ++x) {
         const float i0 = f0[x], i1 = f1[x], i2 = f2[x];
         const float c = (2.0f / 3.0f) * (i0 - 0.5f * (i1 + i2)), s = kInvSqrt3 * (i2 - i1);
         A[x] = (i0 + i1 + i2) * (1.0f / 3.0f);
         B[x] = std::sqrt(c * c + s * s);
         th[x] = kernels::atan2p(s, c);
+        sum[x] = i0 + i1 + i2;
+        sq[x] = i0 * i0 + i1 * i1 + i2 * i2;
     }
 }
 inline __attribute__((always_inline)) void microBinBody(const float* __restrict th, const float* __restrict B,
@@ -219,33 +225,41 @@ inline __attribute__((always_inline)) void microBinBody(const float* __restrict 
         valid[x] = (2.0f * b > 20.0f) & (m < 255) ? 1 : 0;
     }
 }
-inline __attribute__((always_inline)) void microMomentBody(const uchar* __restrict f, bool first, int n,
-                                                           float* __restrict sum, float* __restrict sq,
-                                                           uchar* __restrict valid, float* __restrict copy) {
+// Two single frames a, b (frames 3 + 2p, 4 + 2p): moments, float copies, the int16 pair, clipping.
+inline __attribute__((always_inline)) void microPairBody(const uchar* __restrict a, const uchar* __restrict b, int n,
+                                                         float* __restrict sum, float* __restrict sq,
+                                                         uchar* __restrict valid, float* __restrict ya,
+                                                         float* __restrict yb, int32_t* __restrict pair) {
     for (int x = 0; x < n; ++x) {
-        const float v = f[x];
-        if (copy) copy[x] = v;
-        sum[x] = (first ? 0.0f : sum[x]) + v;
-        sq[x] = (first ? 0.0f : sq[x]) + v * v;
-        valid[x] = f[x] < 255 ? valid[x] : 0;
+        const float va = a[x], vb = b[x];
+        ya[x] = va, yb[x] = vb;
+        sum[x] += va + vb;
+        sq[x] += va * va + vb * vb;
+        pair[x] = static_cast<int32_t>(a[x]) | (static_cast<int32_t>(b[x]) << 16);
+        valid[x] = (a[x] < 255) & (b[x] < 255) ? valid[x] : 0;
     }
 }
-inline __attribute__((always_inline)) void microPairBody(const uchar* __restrict a, const uchar* __restrict b, int n,
-                                                         int32_t* __restrict out) {
-    for (int x = 0; x < n; ++x) out[x] = static_cast<int32_t>(a[x]) | (b ? static_cast<int32_t>(b[x]) << 16 : 0);
+// The last single frame (frame 11), with the mean of all twelve.
+inline __attribute__((always_inline)) void microLastBody(const uchar* __restrict a, int n, float* __restrict sum,
+                                                         float* __restrict sq, uchar* __restrict valid,
+                                                         float* __restrict ya, int32_t* __restrict pair) {
+    for (int x = 0; x < n; ++x) {
+        const float va = a[x];
+        ya[x] = va;
+        sum[x] = (sum[x] + va) * (1.0f / 12);
+        sq[x] += va * va;
+        pair[x] = static_cast<int32_t>(a[x]);
+        valid[x] = a[x] < 255 ? valid[x] : 0;
+    }
 }
-inline __attribute__((always_inline)) void microScaleBody(float* __restrict v, float s, int n) {
-    for (int x = 0; x < n; ++x) v[x] *= s;
-}
-
 #define SL_MICRO_A_ARGS const uchar *const *I, int n, float binScale, const RowBuffers &r, uchar *__restrict shading
 #define SL_MICRO_A_CALL I, n, binScale, r, shading
 inline __attribute__((always_inline)) void microPassABody(SL_MICRO_A_ARGS) {
-    microPhaseBody(I[0], I[1], I[2], n, r.A, r.B, r.theta);
+    microPhaseBody(I[0], I[1], I[2], n, r.A, r.B, r.theta, r.mean, r.syy);
     microBinBody(r.theta, r.B, I[0], I[1], I[2], binScale, n, r.bin, shading, r.valid);
-    for (int j = 0; j < 12; ++j) microMomentBody(I[j], j == 0, n, r.mean, r.syy, r.valid, j < 3 ? nullptr : r.y[j - 3]);
-    microScaleBody(r.mean, 1.0f / 12, n);
-    for (int p = 0; p < 5; ++p) microPairBody(I[3 + 2 * p], p < 4 ? I[4 + 2 * p] : nullptr, n, r.yp[p]);
+    for (int p = 0; p < 4; ++p)
+        microPairBody(I[3 + 2 * p], I[4 + 2 * p], n, r.mean, r.syy, r.valid, r.y[2 * p], r.y[2 * p + 1], r.yp[p]);
+    microLastBody(I[11], n, r.mean, r.syy, r.valid, r.y[8], r.yp[4]);
 }
 
 // Pass B (per pixel): the period candidate. For candidate k the model of the twelve frames is
@@ -650,10 +664,29 @@ SampleStats sampleSequence(const cv::Mat* frames, const MicroTables& tab, float 
     return st;
 }
 
+// Candidate tables per axis length and power-law models per γ (in tenths), built once and
+// shared by all decoders (they depend on nothing else).
+const MicroTables& tablesFor(int length) {
+    static std::mutex mu;
+    static std::map<int, std::unique_ptr<const MicroTables>> cache;
+    const std::lock_guard<std::mutex> lock(mu);
+    auto& t = cache[length];
+    if (!t) t = std::make_unique<const MicroTables>(makeTables(length));
+    return *t;
+}
+const GammaModel& gammaModel(double gamma) {
+    static std::mutex mu;
+    static std::map<long, std::unique_ptr<const GammaModel>> cache;
+    const std::lock_guard<std::mutex> lock(mu);
+    auto& g = cache[std::lround(gamma * 10)];
+    if (!g) g = std::make_unique<const GammaModel>(std::lround(gamma * 10) / 10.0);
+    return *g;
+}
+
 // Mean capped match residual of the sampled pixels for a trial γ.
 double gammaResidual(const cv::Mat* frames, const std::vector<cv::Point>& pixels, double gamma,
                      const MicroTables& tab, float binScale) {
-    const GammaModel gm(gamma);
+    const GammaModel& gm = gammaModel(gamma);
     double sum = 0;
     long count = 0;
     for (const cv::Point& p : pixels) {
@@ -672,7 +705,7 @@ double gammaResidual(const cv::Mat* frames, const std::vector<cv::Point>& pixels
 }  // namespace
 
 AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
-    const MicroTables tab = makeTables(a.length);
+    const MicroTables& tab = tablesFor(a.length);
     const float p0 = static_cast<float>(PhaseShiftMicroEncoder::kPitches[0]);
     const cv::Size size = frames[0].size();
     const int n = size.width;
@@ -701,7 +734,7 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
         }
     }
     const bool linear = gamma == 1.0;
-    const GammaModel gm(gamma);
+    const GammaModel& gm = gammaModel(gamma);
     // Rows are processed in chunks of 256 pixels, so that the passes' scratch (~25 kB) stays in
     // the L1 cache between them.
     constexpr int kChunk = 256;
