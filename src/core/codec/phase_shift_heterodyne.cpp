@@ -80,10 +80,12 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
             uchar* m = out.mask.ptr<uchar>(y);
             std::fill(m, m + n, uchar(255));
             std::fill(mxAll.begin(), mxAll.end(), uchar(0));
+            // The three periods are within 20 % of each other, so the optics pass them with the
+            // same modulation: the finest group's amplitude alone decides the mask (in the final
+            // pass).
             for (int g = 2; g >= 0; --g) {
                 for (int k = 0; k < N; ++k) rows[k] = frames[g * N + k].ptr<uchar>(y);
-                kernels::phaseGroupRow(rows.data(), w, n, ph[g], B, nullptr, mxAll.data());
-                if (g > 0) kernels::thresholdMaskRow(B, 10.0f, n, m);  // group 0: in the final pass
+                kernels::phaseGroupRow(rows.data(), w, n, ph[g], g == 0 ? B : nullptr, nullptr, mxAll.data());
             }
             coarseRow(ph[0], ph[1], ph[2], L, beat12, n, tmp, m);
             // Finest group, with its amplitude B for mask and shading.
