@@ -3,6 +3,7 @@
 #include <opencv2/core/utility.hpp>
 
 #include "core/codec/phase_tools.h"
+#include "core/util/simd_dispatch.h"
 
 namespace sl {
 
@@ -32,21 +33,33 @@ int PhaseShift3Decoder::numPatterns() const {
     return 3 * ((hasHorizontal(dir()) ? 1 : 0) + (hasVertical(dir()) ? 1 : 0));
 }
 
+namespace {
+// One row of the jump test: a pixel keeps its mask when neither its horizontal nor its
+// vertical central difference exceeds maxJump (branch-free, dispatched).
+SL_SIMD_INLINE void jumpRowBody(const float* __restrict c, const float* __restrict cu, const float* __restrict cd,
+                                const uchar* __restrict m, float maxJump, int n, uchar* __restrict o) {
+    for (int x = 1; x < n - 1; ++x) {
+        const bool smooth = (std::fabs(c[x + 1] - c[x - 1]) < maxJump) & (std::fabs(cd[x] - cu[x]) < maxJump);
+        o[x] = ((m[x] != 0) & smooth) ? 255 : 0;
+    }
+}
+SL_SIMD_DISPATCH(void, jumpRow,
+                 (const float* c, const float* cu, const float* cd, const uchar* m, float maxJump, int n, uchar* o),
+                 (c, cu, cd, m, maxJump, n, o))
+}  // namespace
+
 void maskCoordinateJumps(const cv::Mat& coord, float maxJump, cv::Mat& mask) {
     const int w = coord.cols, h = coord.rows;
-    cv::Mat out(mask.size(), CV_8U, cv::Scalar(0));
+    cv::Mat out(mask.size(), CV_8U);
+    // The border rows and columns have no central difference: masked.
+    if (h > 0) out.row(0).setTo(0), out.row(h - 1).setTo(0);
     cv::parallel_for_(cv::Range(1, h - 1), [&](const cv::Range& r) {
         for (int y = r.start; y < r.end; ++y) {
-            const float* c = coord.ptr<float>(y);
-            const float* cu = coord.ptr<float>(y - 1);
-            const float* cd = coord.ptr<float>(y + 1);
-            const uchar* m = mask.ptr<uchar>(y);
             uchar* o = out.ptr<uchar>(y);
-            for (int x = 1; x < w - 1; ++x) {
-                const bool smooth = std::fabs(c[x + 1] - c[x - 1]) < maxJump &&
-                                    std::fabs(cd[x] - cu[x]) < maxJump;
-                o[x] = (m[x] && smooth) ? 255 : 0;
-            }
+            o[0] = 0;
+            o[w - 1] = 0;
+            jumpRow(coord.ptr<float>(y), coord.ptr<float>(y - 1), coord.ptr<float>(y + 1), mask.ptr<uchar>(y), maxJump,
+                    w, o);
         }
     });
     mask = out;
