@@ -114,6 +114,55 @@ SL_SIMD_INLINE void interpolateLineBody(const uint16_t* __restrict code, const u
                                         const float* __restrict pos, const float* __restrict val,
                                         const uchar* __restrict change, int n, int* __restrict last,
                                         int* __restrict next, float* __restrict out) {
+    // Fast path: runs of one code are short wherever a projector column covers only a few
+    // camera pixels, so the nearest change on each side lies within kReach pairs; the records
+    // are then picked from shifted contiguous loads (no gathers, no scan). A row where some run
+    // is longer falls back to the two scans below.
+    constexpr int kReach = 4;
+    if (n > 2 * kReach + 1) {
+        int unresolved = 0;
+        for (int x = kReach; x < n - kReach; ++x) {
+            float lp = 0.f, lv = 0.f, rp = 0.f, rv = 0.f;
+            bool fl = false, fr = false;
+#pragma GCC unroll 8
+            for (int k = kReach; k >= 1; --k) {
+                const bool c = change[x - k] != 0;
+                lp = c ? pos[x - k] : lp;
+                lv = c ? val[x - k] : lv;
+                fl = fl | c;
+            }
+#pragma GCC unroll 8
+            for (int k = kReach - 1; k >= 0; --k) {
+                const bool c = change[x + k] != 0;
+                rp = c ? pos[x + k] : rp;
+                rv = c ? val[x + k] : rv;
+                fr = fr | c;
+            }
+            unresolved += (fl & fr) ? 0 : 1;
+            out[x] = interpolate(static_cast<float>(x), static_cast<float>(code[x]), mask[x] != 0, lp, lv, rp, rv);
+        }
+        if (unresolved == 0) {
+            // The row's ends through the scans' rule, pixel by pixel.
+            for (int x = 0; x < kReach; ++x) {
+                int li = n - 1, ri = n - 1;
+                for (int j = x - 1; j >= 0; --j)
+                    if (change[j]) { li = j; break; }
+                for (int j = x; j < n; ++j)
+                    if (change[j]) { ri = j; break; }
+                out[x] = interpolate(static_cast<float>(x), static_cast<float>(code[x]), mask[x] != 0, pos[li],
+                                     val[li], pos[ri], val[ri]);
+                const int z = n - 1 - x;
+                li = n - 1, ri = n - 1;
+                for (int j = z - 1; j >= 0; --j)
+                    if (change[j]) { li = j; break; }
+                for (int j = z; j < n; ++j)
+                    if (change[j]) { ri = j; break; }
+                out[z] = interpolate(static_cast<float>(z), static_cast<float>(code[z]), mask[z] != 0, pos[li],
+                                     val[li], pos[ri], val[ri]);
+            }
+            return;
+        }
+    }
     // Selects by mask arithmetic: a data-dependent branch here would mispredict at every edge.
     int l = n - 1;
     for (int x = 0; x < n; ++x) {
@@ -170,24 +219,28 @@ SL_SIMD_INLINE void bitPlanesFixed(const uchar* const* f, int n, int threshold, 
                                    uchar* __restrict mask, uchar* __restrict shading) {
     const uchar* __restrict r[2 * B];
     for (int k = 0; k < 2 * B; ++k) r[k] = f[k];
+    // 8-bit lanes for the contrast tests and 16-bit lanes for the code: 32 to 64 pixels per
+    // vector instruction.
+    const uchar thr = static_cast<uchar>(threshold);
     for (int i = 0; i < n; ++i) {
-        unsigned c = 0;
-        int weak = 0, strong = 0;
+        uint16_t c = 0;
+        uchar weak = 0, strong = 0;
 #pragma GCC unroll 16
         for (int p = 0; p < B; ++p) {
-            const int a = r[2 * p][i], b = r[2 * p + 1][i];
-            const int d = a > b ? a - b : b - a;
-            c = (c << 1) | (a > b ? 1u : 0u);
-            weak += d < threshold ? 1 : 0;
+            const uchar a = r[2 * p][i], b = r[2 * p + 1][i];
+            const uchar hi = a > b ? a : b, lo = a > b ? b : a;
+            const uchar d = static_cast<uchar>(hi - lo);
+            c = static_cast<uint16_t>((c << 1) | (a > b ? 1 : 0));
+            weak = static_cast<uchar>(weak + (d < thr ? 1 : 0));
             strong = d > strong ? d : strong;
         }
-        c ^= c >> 1;
-        c ^= c >> 2;
-        c ^= c >> 4;
-        c ^= c >> 8;
-        code[i] = static_cast<uint16_t>(c);
-        shading[i] = static_cast<uchar>(strong);
-        mask[i] = ((weak <= 1) & (strong >= threshold) & (static_cast<int>(c) < length)) ? 255 : 0;
+        c = static_cast<uint16_t>(c ^ (c >> 1));
+        c = static_cast<uint16_t>(c ^ (c >> 2));
+        c = static_cast<uint16_t>(c ^ (c >> 4));
+        c = static_cast<uint16_t>(c ^ (c >> 8));
+        code[i] = c;
+        shading[i] = strong;
+        mask[i] = ((weak <= 1) & (strong >= thr) & (static_cast<int>(c) < length)) ? 255 : 0;
     }
 }
 
