@@ -64,6 +64,32 @@ SL_SIMD_INLINE void planeDiffs(const uchar* __restrict pa, const uchar* __restri
     }
 }
 
+// The same for a fixed plane count (10 and 11 planes: 570- to 2048-pixel axes), all planes in
+// registers in one pass.
+template <int B>
+SL_SIMD_INLINE void planeSelectFixed(const uint16_t* __restrict ca, const uint16_t* __restrict cb,
+                                     const uchar* const* PA, const uchar* const* NA, const uchar* const* PB,
+                                     const uchar* const* NB, int n, int16_t* __restrict d0, int16_t* __restrict d1) {
+    const uchar *__restrict pa[B], *__restrict na[B], *__restrict pb[B], *__restrict nb[B];
+    for (int p = 0; p < B; ++p) pa[p] = PA[p], na[p] = NA[p], pb[p] = PB[p], nb[p] = NB[p];
+    for (int i = 0; i < n; ++i) {
+        const uint16_t c0 = ca[i], c1 = cb[i];
+        const uint16_t l = c0 < c1 ? c0 : c1, h = static_cast<uint16_t>(l + 1);
+        const uint16_t flip = static_cast<uint16_t>((l ^ (l >> 1)) ^ (h ^ (h >> 1)));
+        int16_t a = 0, b = 0;
+#pragma GCC unroll 16
+        for (int p = 0; p < B; ++p) {
+            const int16_t sel = static_cast<int16_t>(-static_cast<int16_t>((flip >> (B - 1 - p)) & 1));
+            const int16_t da = static_cast<int16_t>(static_cast<int16_t>(pa[p][i]) - static_cast<int16_t>(na[p][i]));
+            const int16_t db = static_cast<int16_t>(static_cast<int16_t>(pb[p][i]) - static_cast<int16_t>(nb[p][i]));
+            a = static_cast<int16_t>(a | (da & sel));
+            b = static_cast<int16_t>(b | (db & sel));
+        }
+        d0[i] = a;
+        d1[i] = b;
+    }
+}
+
 SL_SIMD_INLINE void edgePairsBody(const uint16_t* __restrict ca, const uint16_t* __restrict cb,
                                   const uchar* __restrict ma, const uchar* __restrict mb,
                                   const uchar* const* PA, const uchar* const* NA, const uchar* const* PB,
@@ -71,15 +97,20 @@ SL_SIMD_INLINE void edgePairsBody(const uint16_t* __restrict ca, const uint16_t*
                                   float* __restrict pos, float* __restrict val, uchar* __restrict change,
                                   int16_t* __restrict flip,
                                   int16_t* __restrict d0, int16_t* __restrict d1) {
-    for (int i = 0; i < n; ++i) {
-        const int c0 = ca[i], c1 = cb[i];
-        const unsigned l = static_cast<unsigned>(c0 < c1 ? c0 : c1), h = l + 1u;
-        flip[i] = static_cast<int16_t>((l ^ (l >> 1)) ^ (h ^ (h >> 1)));
-        d0[i] = 0;
-        d1[i] = 0;
+    switch (bits) {
+        case 10: planeSelectFixed<10>(ca, cb, PA, NA, PB, NB, n, d0, d1); break;
+        case 11: planeSelectFixed<11>(ca, cb, PA, NA, PB, NB, n, d0, d1); break;
+        default:
+            for (int i = 0; i < n; ++i) {
+                const int c0 = ca[i], c1 = cb[i];
+                const unsigned l = static_cast<unsigned>(c0 < c1 ? c0 : c1), h = l + 1u;
+                flip[i] = static_cast<int16_t>((l ^ (l >> 1)) ^ (h ^ (h >> 1)));
+                d0[i] = 0;
+                d1[i] = 0;
+            }
+            for (int p = 0; p < bits; ++p)
+                planeDiffs(PA[p], NA[p], PB[p], NB[p], flip, static_cast<int16_t>(1 << (bits - 1 - p)), n, d0, d1);
     }
-    for (int p = 0; p < bits; ++p)
-        planeDiffs(PA[p], NA[p], PB[p], NB[p], flip, static_cast<int16_t>(1 << (bits - 1 - p)), n, d0, d1);
     for (int i = 0; i < n; ++i) {
         const int c0 = ca[i], c1 = cb[i];
         const int d = c1 - c0;
