@@ -9,6 +9,7 @@
 #include "codec_test_util.h"
 #include "core/codec/codec.h"
 #include "core/codec/phase_kernels.h"
+#include "core/triangulation/triangulator.h"
 #include "core/util/simd_dispatch.h"
 
 namespace sl::test {
@@ -117,6 +118,54 @@ TEST(SimdLevels, EveryCodecDecodesTheSameAtEveryLevel) {
             cv::minMaxLoc(d, nullptr, &worst, nullptr, nullptr, both);
             EXPECT_LT(worst, 1e-3) << name << ", " << simd::levelName(level) << ": up differs by " << worst << " px";
         }
+    }
+}
+
+// The triangulator's row kernels (including the AVX-512 path that streams the points): the same
+// cloud at every level. Odd width, so rows start at every alignment and loops have tails.
+TEST(SimdLevels, TriangulationIsTheSameAtEveryLevel) {
+    if (levels().size() < 2) GTEST_SKIP() << "this CPU runs the baseline build only";
+    LevelGuard g;
+    CalibrationData cal;
+    cal.Kc = {1000, 0, 500, 0, 1000, 40, 0, 0, 1};
+    cal.Kp = {1200, 0, 456, 0, 1200, 285, 0, 0, 1};
+    cal.Rp = cv::Matx33d::eye();
+    cal.Tp = {-150, 0, 0};
+    cal.frameWidth = 1001;
+    cal.frameHeight = 81;
+    cal.screenResX = 912;
+    cal.screenResY = 570;
+    const Triangulator tri(cal);
+    DecodedMaps maps;
+    maps.up.create(cal.frameHeight, cal.frameWidth, CV_32F);
+    maps.mask.create(cal.frameHeight, cal.frameWidth, CV_8U);
+    for (int y = 0; y < maps.up.rows; ++y)
+        for (int x = 0; x < maps.up.cols; ++x) {
+            // A plane at about 500 mm: projector column of the point seen by pixel x.
+            maps.up.at<float>(y, x) = static_cast<float>(456 + 1200 * ((x - 500) / 1000.0 * 500 - 150) / 500 +
+                                                         0.3 * std::sin(0.05 * x + 0.1 * y));
+            maps.mask.at<uchar>(y, x) = (x * 7 + y * 3) % 11 == 0 ? 0 : 255;
+        }
+    simd::setMaxLevel(simd::Level::Baseline);
+    const PointCloud ref = tri.triangulate(maps);
+    ASSERT_GT(ref.countValid(), maps.up.total() / 2);
+    for (simd::Level level : levels()) {
+        if (level == simd::Level::Baseline) continue;
+        simd::setMaxLevel(level);
+        const PointCloud got = tri.triangulate(maps);
+        long differentValidity = 0;
+        double worst = 0;
+        for (int y = 0; y < maps.up.rows; ++y)
+            for (int x = 0; x < maps.up.cols; ++x) {
+                const cv::Vec3f a = ref.xyz.at<cv::Vec3f>(y, x), b = got.xyz.at<cv::Vec3f>(y, x);
+                if (std::isfinite(a[2]) != std::isfinite(b[2])) {
+                    ++differentValidity;
+                    continue;
+                }
+                if (std::isfinite(a[2])) worst = std::max(worst, cv::norm(a - b));
+            }
+        EXPECT_EQ(differentValidity, 0) << simd::levelName(level);
+        EXPECT_LT(worst, 1e-3) << simd::levelName(level) << ": points differ by " << worst << " mm";
     }
 }
 

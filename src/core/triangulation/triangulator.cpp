@@ -1,7 +1,8 @@
 #include "core/triangulation/triangulator.h"
-#include "core/util/simd_dispatch.h"
 
 #include <algorithm>
+#include <array>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -10,6 +11,11 @@
 #include <opencv2/core/utility.hpp>
 
 #include "core/error.h"
+#include "core/util/simd_dispatch.h"
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 namespace sl {
 
@@ -56,6 +62,69 @@ SL_SIMD_INLINE void planeRowBody(const float* __restrict rays, const float* __re
     }
 }
 SL_SIMD_DISPATCH(void, planeRow, (const float* rays, const float* coord, const uchar* mask, int n, PlaneCoeffs k, float zmin, float zmax, float* out), (rays, coord, mask, n, k, zmin, zmax, out))
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define SL_HAVE_STREAMING_PLANE_ROW 1
+// planeRow for AVX-512 with the points written by non-temporal stores: a frame's cloud is tens
+// of MB that triangulation never reads back, and streaming it skips the read-for-ownership of
+// every cache line (a third of the row's memory traffic). 16 pixels per step; the pixels before
+// the first 64-byte aligned point and the tail take the scalar body.
+__attribute__((target("avx512f,avx512dq,avx512bw,avx512vl,fma"))) void planeRowStreaming(
+    const float* rays, const float* coord, const uchar* mask, int n, PlaneCoeffs k, float zmin, float zmax,
+    float* out) {
+    int x = 0;
+    while (x < n && (reinterpret_cast<uintptr_t>(out + 3 * x) & 63u) != 0) ++x;
+    planeRowBody(rays, coord, mask, x, k, zmin, zmax, out);
+    alignas(64) static const int evenIdx[16] = {0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30};
+    alignas(64) static const int oddIdx[16] = {1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31};
+    // Output vector v, lane j holds element e = 16v + j = 3p + c: component c of pixel p. Step 1
+    // takes x (c = 0) or y (c = 1) from the two-source permute of X and Y, step 2 inserts z.
+    alignas(64) static const auto xyIdx = [] {
+        std::array<std::array<int, 16>, 3> t{};
+        for (int v = 0; v < 3; ++v)
+            for (int j = 0; j < 16; ++j) {
+                const int e = 16 * v + j, p = e / 3, c = e % 3;
+                t[v][j] = c == 0 ? p : c == 1 ? 16 + p : 0;
+            }
+        return t;
+    }();
+    alignas(64) static const auto zIdx = [] {
+        std::array<std::array<int, 16>, 3> t{};
+        for (int v = 0; v < 3; ++v)
+            for (int j = 0; j < 16; ++j) {
+                const int e = 16 * v + j, p = e / 3, c = e % 3;
+                t[v][j] = c == 2 ? 16 + p : j;
+            }
+        return t;
+    }();
+    const __m512i ie = _mm512_load_si512(evenIdx), io = _mm512_load_si512(oddIdx);
+    const __m512 a0 = _mm512_set1_ps(k.a0), a1 = _mm512_set1_ps(k.a1), a2 = _mm512_set1_ps(k.a2),
+                 a3 = _mm512_set1_ps(k.a3), b0 = _mm512_set1_ps(k.b0), b1 = _mm512_set1_ps(k.b1),
+                 b2 = _mm512_set1_ps(k.b2), b3 = _mm512_set1_ps(k.b3), lo = _mm512_set1_ps(zmin),
+                 hi = _mm512_set1_ps(zmax), nan = _mm512_set1_ps(kNaN);
+    __m512i ixy[3], iz[3];
+    for (int v = 0; v < 3; ++v) ixy[v] = _mm512_loadu_si512(xyIdx[v].data()), iz[v] = _mm512_loadu_si512(zIdx[v].data());
+    for (; x + 16 <= n; x += 16) {
+        const __m512 r0 = _mm512_loadu_ps(rays + 2 * x), r1 = _mm512_loadu_ps(rays + 2 * x + 16);
+        const __m512 dx = _mm512_permutex2var_ps(r0, ie, r1), dy = _mm512_permutex2var_ps(r0, io, r1);
+        const __m512 c = _mm512_loadu_ps(coord + x);
+        const __m512 den = _mm512_fmadd_ps(
+            c, _mm512_fmadd_ps(b0, dx, _mm512_fmadd_ps(b1, dy, b2)), _mm512_fmadd_ps(a0, dx, _mm512_fmadd_ps(a1, dy, a2)));
+        const __m512 z = _mm512_div_ps(_mm512_fnmsub_ps(c, b3, a3), den);  // −(a3 + c·b3) / den
+        const __m128i m8 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(mask + x));
+        const __mmask16 ok = _mm_test_epi8_mask(m8, m8) &
+                             _mm512_cmp_ps_mask(z, lo, _CMP_GT_OQ) & _mm512_cmp_ps_mask(z, hi, _CMP_LT_OQ);
+        const __m512 X = _mm512_mask_blend_ps(ok, nan, _mm512_mul_ps(z, dx));
+        const __m512 Y = _mm512_mask_blend_ps(ok, nan, _mm512_mul_ps(z, dy));
+        const __m512 Z = _mm512_mask_blend_ps(ok, nan, z);
+        float* o = out + 3 * x;
+        for (int v = 0; v < 3; ++v)
+            _mm512_stream_ps(o + 16 * v, _mm512_permutex2var_ps(_mm512_permutex2var_ps(X, ixy[v], Y), iz[v], Z));
+    }
+    _mm_sfence();  // the points are read by other threads once the row loop has joined
+    planeRowBody(rays + 2 * x, coord + x, mask + x, n - x, k, zmin, zmax, out + 3 * x);
+}
+#endif
 
 // Both directions: lambda minimising the squared distances of X = lambda*d to the two planes.
 // The distance of the solution to either plane, converted to projector pixels, measures how
@@ -368,6 +437,12 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
     out.xyz.create(size, CV_32FC3);
     out.shading = maps.shading.empty() ? cv::Mat(size, CV_8U, cv::Scalar(255)) : maps.shading;
     const bool correct = m.opt.correctProjectorDistortion && m.projectorDistorted;
+#ifdef SL_HAVE_STREAMING_PLANE_ROW
+    const bool streaming = simd::maxLevel() >= simd::Level::Avx512;
+#else
+    const bool streaming = false;
+    auto planeRowStreaming = planeRow;
+#endif
     cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& r) {
         Impl::RowScratch scratch;
         for (int y = r.start; y < r.end; ++y) {
@@ -380,6 +455,9 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
                             // distorted pairs are checked after their correction
                             correct ? 1e30f : m.opt.maxEpipolarError, m.opt.minDepth,
                             m.opt.maxDepth, o);
+            else if (hasU && !correct && streaming)  // rows read back for the correction stay cached
+                planeRowStreaming(rays, maps.up.ptr<float>(y), mask, size.width, m.planeU, m.opt.minDepth,
+                                  m.opt.maxDepth, o);
             else if (hasU)
                 planeRow(rays, maps.up.ptr<float>(y), mask, size.width, m.planeU, m.opt.minDepth,
                          m.opt.maxDepth, o);
