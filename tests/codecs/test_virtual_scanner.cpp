@@ -13,6 +13,7 @@
 #include "core/codec/phase_shift_3_unwrap.h"
 #include "core/sim/virtual_scanner.h"
 #include "core/triangulation/triangulator.h"
+#include "plane_rig.h"
 
 namespace sl::test {
 namespace {
@@ -42,22 +43,8 @@ const std::map<std::string, Bound>& bounds() {
     return b;
 }
 
-struct Rig {
-    sim::VirtualScanner scanner;
-    Triangulator tri;
-};
-
-Rig& rig() {
-    static Rig* r = [] {
-        sim::VirtualRig vr = sim::VirtualRig::loadDefault();
-        sim::Scene scene;
-        scene.surfaces.push_back(sim::Surface::plane(sim::Pose{cv::Matx33d::eye(), {0, 0, 560}}, 0, 0,
-                                                     sim::Albedo::uniform(0.7)));
-        const CalibrationData cal = vr.calibration;
-        TriangulatorOptions opt;
-        opt.correctProjectorDistortion = true;  // the default rig has a projector lens distortion
-        return new Rig{sim::VirtualScanner(std::move(vr), std::move(scene)), Triangulator(cal, opt)};
-    }();
+PlaneRig& rig() {
+    static PlaneRig* r = makePlaneRig(560);
     return *r;
 }
 
@@ -65,7 +52,7 @@ class VirtualScannerAccuracy : public ::testing::TestWithParam<std::tuple<std::s
 
 TEST_P(VirtualScannerAccuracy, PlaneDepthWithinBound) {
     const auto& [name, dir] = GetParam();
-    Rig& r = rig();
+    PlaneRig& r = rig();
     const sim::GroundTruth& gt = r.scanner.groundTruth();
     const cv::Size screen = r.scanner.projectorSize();
     const CodecParams params{screen.width, screen.height, dir};
@@ -102,24 +89,12 @@ TEST_P(VirtualScannerAccuracy, PlaneDepthWithinBound) {
     if (!hasHorizontal(dir)) return;  // depth needs the column code with this horizontal-baseline rig
     maps.vp.release();                // depth from up alone (the vp plane is nearly parallel to the rays)
     const PointCloud cloud = r.tri.triangulate(maps);
-    double ss = 0;
-    long n = 0, lit = 0, far = 0;
-    for (int y = 0; y < gt.mask.rows; ++y)
-        for (int x = 0; x < gt.mask.cols; ++x) {
-            if (!gt.mask.at<uchar>(y, x)) continue;
-            ++lit;
-            const float z = cloud.xyz.at<cv::Vec3f>(y, x)[2];
-            if (!std::isfinite(z)) continue;
-            const double d = z - gt.depth.at<float>(y, x);
-            ss += d * d;
-            far += std::abs(d) > 1.0;
-            ++n;
-        }
-    ASSERT_GT(lit, 0);
-    ASSERT_GT(n, 0) << name << ": empty mask on a well-exposed plane";
-    const double rms = std::sqrt(ss / n), completeness = double(n) / lit;
+    const DepthError e = depthError(cloud, gt);
+    ASSERT_GT(e.lit, 0);
+    ASSERT_GT(e.valid, 0) << name << ": empty mask on a well-exposed plane";
+    const double rms = e.rmsMm, completeness = e.completeness();
     std::printf("[ virtual scanner ] %-22s %-4s depth rms %.4f mm, completeness %.1f %%, >1 mm: %ld\n",
-                name.c_str(), toString(dir).c_str(), rms, 100 * completeness, far);
+                name.c_str(), toString(dir).c_str(), rms, 100 * completeness, e.beyond1mm);
     const Bound b = bounds().at(name);
     EXPECT_LE(rms, b.rmsMm) << name << " " << toString(dir);
     EXPECT_GE(completeness, b.completeness) << name << " " << toString(dir);

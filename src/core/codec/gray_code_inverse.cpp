@@ -174,7 +174,7 @@ SL_SIMD_INLINE void interpolateLineBody(const uint16_t* __restrict code, const u
         }
         if (unresolved == 0) {
             // The row's ends through the scans' rule, pixel by pixel.
-            for (int x = 0; x < kReach; ++x) {
+            auto endPixel = [&](int x) {
                 int li = n - 1, ri = n - 1;
                 for (int j = x - 1; j >= 0; --j)
                     if (change[j]) { li = j; break; }
@@ -182,15 +182,8 @@ SL_SIMD_INLINE void interpolateLineBody(const uint16_t* __restrict code, const u
                     if (change[j]) { ri = j; break; }
                 out[x] = interpolate(static_cast<float>(x), static_cast<float>(code[x]), mask[x] != 0, pos[li],
                                      val[li], pos[ri], val[ri]);
-                const int z = n - 1 - x;
-                li = n - 1, ri = n - 1;
-                for (int j = z - 1; j >= 0; --j)
-                    if (change[j]) { li = j; break; }
-                for (int j = z; j < n; ++j)
-                    if (change[j]) { ri = j; break; }
-                out[z] = interpolate(static_cast<float>(z), static_cast<float>(code[z]), mask[z] != 0, pos[li],
-                                     val[li], pos[ri], val[ri]);
-            }
+            };
+            for (int x = 0; x < kReach; ++x) endPixel(x), endPixel(n - 1 - x);
             return;
         }
     }
