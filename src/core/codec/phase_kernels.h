@@ -15,12 +15,8 @@
 
 #include "core/util/simd_dispatch.h"
 
-// Hot row functions are compiled twice (AVX2 and baseline x86-64) and picked at load time.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define SL_KERNEL_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define SL_KERNEL_CLONES
-#endif
+// Every row function is compiled for AVX-512, AVX2 + FMA and baseline x86-64 and picked at run
+// time (SL_SIMD_DISPATCH, core/util/simd_dispatch.h).
 
 namespace sl::kernels {
 
