@@ -31,6 +31,7 @@
 #include "core/io/frame_sequence_io.h"
 #include "core/io/point_cloud_io.h"
 #include "core/util/log.h"
+#include "core/util/simd_dispatch.h"
 #include "devices/projector.h"
 
 namespace sl::app {
@@ -107,7 +108,7 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), store_(openSettin
     updateActions();
     logInfo("SLStudio ready: camera " + settings_.cameraBackend + "/" + settings_.cameraId +
             ", projector " + settings_.projectorBackend + "/" + settings_.projectorId + ", codec " +
-            settings_.codec);
+            settings_.codec + "; " + simd::levelName(simd::maxLevel()) + " kernels");
 }
 
 MainWindow::~MainWindow() {

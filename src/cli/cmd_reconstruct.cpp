@@ -1,8 +1,11 @@
 // `slstudio-cli reconstruct`: decodes a captured frame folder and triangulates a point cloud.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <vector>
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "cli/command.h"
@@ -12,6 +15,7 @@
 #include "core/io/frame_sequence_io.h"
 #include "core/io/point_cloud_io.h"
 #include "core/triangulation/triangulator.h"
+#include "core/util/simd_dispatch.h"
 
 namespace sl::cli {
 namespace {
@@ -49,7 +53,14 @@ void writeCoordinate(const std::string& path, const cv::Mat& coord, const cv::Ma
 
 int runReconstruct(const Args& args) {
     args.allowOnly({"codec", "dir", "calibration", "frames", "out", "up", "vp", "mask", "shading",
-                    "correct-projector-distortion"});
+                    "correct-projector-distortion", "repeat", "threads"});
+    const int repeat = args.getInt("repeat", 1);
+    if (repeat < 1 || repeat > 1000) throw UsageError{"option --repeat expects 1..1000"};
+    if (args.has("threads")) {
+        const int threads = args.getInt("threads", 0);
+        if (threads < 1 || threads > 256) throw UsageError{"option --threads expects 1..256"};
+        cv::setNumThreads(threads);
+    }
     const std::string codec = args.get("codec", "PhaseShift2x3");
     const CodecDir dir = args.getDir();
     const std::string calPath = args.get("calibration");
@@ -78,12 +89,26 @@ int runReconstruct(const Args& args) {
     const Triangulator triangulator(cal, topt);
     const double setupMs = msSince(t0);
 
-    t0 = Clock::now();
-    const DecodedMaps maps = decoder->decode(frames);
-    const double decodeMs = msSince(t0);
-    t0 = Clock::now();
-    const PointCloud cloud = triangulator.triangulate(maps);
-    const double triMs = msSince(t0);
+    // The first call pays for page faults and thread start-up; with --repeat the report gives
+    // the median of the further calls, the steady state of a scanner.
+    DecodedMaps maps;
+    PointCloud cloud;
+    std::vector<double> decodeTimes, triTimes;
+    for (int i = 0; i < repeat; ++i) {
+        t0 = Clock::now();
+        maps = decoder->decode(frames);
+        decodeTimes.push_back(msSince(t0));
+        t0 = Clock::now();
+        triangulator.triangulate(maps, cloud);
+        triTimes.push_back(msSince(t0));
+    }
+    auto steady = [](std::vector<double> t) {
+        if (t.size() > 1) t.erase(t.begin());
+        std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+        return t[t.size() / 2];
+    };
+    const double decodeMs = steady(decodeTimes), triMs = steady(triTimes);
+    const std::string timing = repeat > 1 ? ", median of " + std::to_string(repeat - 1) + " after the first" : ", one cold call";
 
     const int valid = cloud.countValid();
     if (valid == 0) {
@@ -114,7 +139,9 @@ int runReconstruct(const Args& args) {
     std::printf("valid points:  %d of %d (%.1f %%)\n", valid, cloud.xyz.rows * cloud.xyz.cols,
                 100.0 * valid / (cloud.xyz.rows * cloud.xyz.cols));
     std::printf("depth range:   %.1f .. %.1f mm\n", zmin, zmax);
-    std::printf("decode:        %.2f ms\n", decodeMs);
+    std::printf("decode:        %.2f ms (%d thread%s, %s kernels%s)\n", decodeMs, cv::getNumThreads(),
+                cv::getNumThreads() == 1 ? "" : "s",
+                simd::levelName(simd::maxLevel()), timing.c_str());
     std::printf("triangulate:   %.2f ms (ray table %.0f ms, once per calibration)\n", triMs,
                 setupMs);
     std::printf("wrote:         %s (%.0f ms)\n", out.c_str(), writeMs);
@@ -125,7 +152,7 @@ SL_CLI_COMMAND({"reconstruct", "decode a frame folder and triangulate a point cl
                 "usage: slstudio-cli reconstruct --calibration FILE --frames DIR --out FILE.ply|.pcd\n"
                 "                                [--codec C] [--dir h|v|both] [--up FILE] [--vp FILE]\n"
                 "                                [--mask FILE] [--shading FILE]\n"
-                "                                [--correct-projector-distortion]\n\n"
+                "                                [--correct-projector-distortion] [--repeat N] [--threads N]\n\n"
                 "  --codec C         codec the frames were captured with (default PhaseShift2x3)\n"
                 "  --dir D           h (default), v or both\n"
                 "  --calibration F   calibration.xml (its screenResX/Y define the pattern space)\n"
@@ -133,7 +160,10 @@ SL_CLI_COMMAND({"reconstruct", "decode a frame folder and triangulate a point cl
                 "  --out FILE        .ply (binary, valid points) or .pcd (binary, organised)\n"
                 "  --up/--vp FILE    decoded coordinates: .tif = 32-bit float, else 8-bit image\n"
                 "  --mask/--shading FILE   8-bit images of the mask and the shading\n"
-                "  --correct-projector-distortion   use the calibration's kp as well\n\n"
+                "  --correct-projector-distortion   use the calibration's kp as well\n"
+                "  --repeat N        decode and triangulate N times; times are the median after the\n"
+                "                    first (cold) call\n"
+                "  --threads N       worker threads (default: all cores)\n\n"
                 "Exit codes: 0 ok, 1 no valid points, 2 usage, 3 bad input, 4 output failed.\n",
                 {"correct-projector-distortion"}, runReconstruct});
 

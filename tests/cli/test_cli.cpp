@@ -170,5 +170,27 @@ TEST(CliRealData, ReconstructsSkull2x3) {
     EXPECT_EQ(cv::countNonZero(mask), cloud.countValid());
 }
 
+// --repeat reports the steady state (median after the first call) and gives the same cloud;
+// --repeat and --threads outside their ranges are usage errors.
+TEST(CliRealData, RepeatReportsTheSteadyStateAndKeepsTheResult) {
+    SL_REQUIRE_EXAMPLE_DATA();
+    const std::string dir = test::makeTempDir("repeat");
+    const std::string base = "reconstruct --codec PhaseShift2x3 --dir h --calibration " +
+                             test::examplePath("calibration/calibration.xml") + " --frames " +
+                             test::examplePath("skull_2x3");
+    std::string out;
+    ASSERT_EQ(cli(base + " --out " + dir + "/a.pcd --repeat 3 --threads 1", &out), 0) << out;
+    EXPECT_NE(out.find("(1 thread, "), std::string::npos) << out;
+    EXPECT_NE(out.find("median of 2 after the first"), std::string::npos) << out;
+    ASSERT_EQ(cli(base + " --out " + dir + "/b.pcd", &out), 0) << out;
+    EXPECT_NE(out.find("one cold call"), std::string::npos) << out;
+    const PointCloud a = readPointCloud(dir + "/a.pcd"), b = readPointCloud(dir + "/b.pcd");
+    EXPECT_EQ(a.countValid(), b.countValid());
+    for (const char* bad : {" --repeat 0", " --repeat x", " --threads 0"}) {
+        EXPECT_EQ(cli(base + " --out " + dir + "/c.pcd" + bad, &out), 2) << bad << ": " << out;
+        EXPECT_FALSE(fs::exists(dir + "/c.pcd")) << bad;
+    }
+}
+
 }  // namespace
 }  // namespace sl
