@@ -141,6 +141,18 @@ SL_SIMD_INLINE float interpolate(float x, float code, bool ok, float lp, float l
 
 // One line of pixels with its edge records (pair i between pixels i and i + 1; pair n − 1 is a
 // sentinel: no edge, no change). last/next: scratch.
+// One pixel by searching for its nearest changes (the ends of a row in the fast path below).
+inline void interpolateEnd(const uint16_t* code, const uchar* mask, const float* pos, const float* val,
+                           const uchar* change, int n, int x, float* out) {
+    int li = n - 1, ri = n - 1;
+    for (int j = x - 1; j >= 0; --j)
+        if (change[j]) { li = j; break; }
+    for (int j = x; j < n; ++j)
+        if (change[j]) { ri = j; break; }
+    out[x] = interpolate(static_cast<float>(x), static_cast<float>(code[x]), mask[x] != 0, pos[li], val[li], pos[ri],
+                         val[ri]);
+}
+
 SL_SIMD_INLINE void interpolateLineBody(const uint16_t* __restrict code, const uchar* __restrict mask,
                                         const float* __restrict pos, const float* __restrict val,
                                         const uchar* __restrict change, int n, int* __restrict last,
@@ -174,16 +186,10 @@ SL_SIMD_INLINE void interpolateLineBody(const uint16_t* __restrict code, const u
         }
         if (unresolved == 0) {
             // The row's ends through the scans' rule, pixel by pixel.
-            auto endPixel = [&](int x) {
-                int li = n - 1, ri = n - 1;
-                for (int j = x - 1; j >= 0; --j)
-                    if (change[j]) { li = j; break; }
-                for (int j = x; j < n; ++j)
-                    if (change[j]) { ri = j; break; }
-                out[x] = interpolate(static_cast<float>(x), static_cast<float>(code[x]), mask[x] != 0, pos[li],
-                                     val[li], pos[ri], val[ri]);
-            };
-            for (int x = 0; x < kReach; ++x) endPixel(x), endPixel(n - 1 - x);
+            for (int x = 0; x < kReach; ++x) {
+                interpolateEnd(code, mask, pos, val, change, n, x, out);
+                interpolateEnd(code, mask, pos, val, change, n, n - 1 - x, out);
+            }
             return;
         }
     }
