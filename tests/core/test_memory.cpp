@@ -15,7 +15,9 @@ namespace {
 // silent no-op): after the call, a 16 MB image buffer comes from the heap, where it is reused
 // after free, not from a private mapping that free() returns to the kernel.
 TEST(Memory, FreedImageBuffersStayInTheProcess) {
-#if defined(__GLIBC__)
+#if defined(__SANITIZE_ADDRESS__)
+    GTEST_SKIP() << "the address sanitizer replaces the allocator";
+#elif defined(__GLIBC__)
     ASSERT_TRUE(keepFreedImageMemory());
     const size_t size = 16u << 20;
     const size_t mappedBefore = mallinfo2().hblkhd;
