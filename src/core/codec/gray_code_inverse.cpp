@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include <opencv2/core/utility.hpp>
 
 #include "core/codec/phase_kernels.h"
+#include "core/error.h"
 #include "core/util/simd_dispatch.h"
 
 namespace sl {
@@ -46,30 +48,24 @@ namespace {
 
 const float kNoEdge = std::numeric_limits<float>::quiet_NaN();
 
-// Edges between pixel rows A and B (n pairs, element-wise: A[i] | B[i]); PA/NA and PB/NB are
-// the planes' pattern and inverse samples of A and B. `base` is A's position along the axis.
-// The plane test runs in 16-bit lanes over every plane (one of them flips at a unit step), which
-// vectorises, where picking the plane per pixel would not.
-// d0/d1 |= (pattern − inverse) of A/B where `bit` is the flipping plane (exactly one plane
-// flips at a unit step, so or-ing selects it).
-SL_SIMD_INLINE void planeDiffs(const uchar* __restrict pa, const uchar* __restrict na, const uchar* __restrict pb,
-                               const uchar* __restrict nb, const int16_t* __restrict flip, int16_t bit, int n,
-                               int16_t* __restrict d0, int16_t* __restrict d1) {
-    for (int i = 0; i < n; ++i) {
-        const int16_t sel = static_cast<int16_t>(-static_cast<int16_t>((flip[i] & bit) != 0));
-        const int16_t da = static_cast<int16_t>(static_cast<int16_t>(pa[i]) - static_cast<int16_t>(na[i]));
-        const int16_t db = static_cast<int16_t>(static_cast<int16_t>(pb[i]) - static_cast<int16_t>(nb[i]));
-        d0[i] = static_cast<int16_t>(d0[i] | (da & sel));
-        d1[i] = static_cast<int16_t>(d1[i] | (db & sel));
-    }
-}
+// Plane counts the decoder is built for: codes are 16-bit, so an axis has at most 2^16 columns.
+#define SL_GRAY_PLANE_COUNTS(X) \
+    X(1) X(2) X(3) X(4) X(5) X(6) X(7) X(8) X(9) X(10) X(11) X(12) X(13) X(14) X(15) X(16)
+constexpr int kMaxPlanes = 16;
 
-// The same for a fixed plane count (10 and 11 planes: 570- to 2048-pixel axes), all planes in
-// registers in one pass.
+// Edge records of n neighbour pairs A[i] | B[i] in one pass: PA/NA and PB/NB are the planes'
+// pattern and inverse samples of A and B; A's position along the axis is base + step·i. The
+// plane that flips between the codes (exactly one at a unit step) is selected by or-ing every
+// plane's (pattern − inverse) under its flip bit, in 16-bit lanes with all planes in registers,
+// which vectorises where picking the plane per pixel would not. pos = A + t (the zero crossing,
+// ½ without one), val = lo + ½ for a unit step inside the mask and NaN otherwise (NaN fails every
+// comparison of interpolate()), change = the codes differ or the pair leaves the mask.
 template <int B>
-SL_SIMD_INLINE void planeSelectFixed(const uint16_t* __restrict ca, const uint16_t* __restrict cb,
-                                     const uchar* const* PA, const uchar* const* NA, const uchar* const* PB,
-                                     const uchar* const* NB, int n, int16_t* __restrict d0, int16_t* __restrict d1) {
+SL_SIMD_INLINE void edgePairsFixed(const uint16_t* __restrict ca, const uint16_t* __restrict cb,
+                                   const uchar* __restrict ma, const uchar* __restrict mb, const uchar* const* PA,
+                                   const uchar* const* NA, const uchar* const* PB, const uchar* const* NB, int n,
+                                   float base, float step, float* __restrict pos, float* __restrict val,
+                                   uchar* __restrict change) {
     const uchar *__restrict pa[B], *__restrict na[B], *__restrict pb[B], *__restrict nb[B];
     for (int p = 0; p < B; ++p) pa[p] = PA[p], na[p] = NA[p], pb[p] = PB[p], nb[p] = NB[p];
     for (int i = 0; i < n; ++i) {
@@ -85,51 +81,35 @@ SL_SIMD_INLINE void planeSelectFixed(const uint16_t* __restrict ca, const uint16
             a = static_cast<int16_t>(a | (da & sel));
             b = static_cast<int16_t>(b | (db & sel));
         }
-        d0[i] = a;
-        d1[i] = b;
+        const int d = static_cast<int>(c1) - static_cast<int>(c0);
+        const bool both = (ma[i] != 0) & (mb[i] != 0);
+        const float f0 = static_cast<float>(a), f1 = static_cast<float>(b);
+        const bool cross = ((f0 > 0.f) != (f1 > 0.f)) & (f0 != f1);
+        const float den = cross ? f0 - f1 : 1.f;
+        pos[i] = base + step * static_cast<float>(i) + (cross ? f0 / den : 0.5f);
+        const bool isEdge = ((d == 1) | (d == -1)) & both;
+        val[i] = isEdge ? static_cast<float>(l) + 0.5f : kNoEdge;
+        change[i] = (d != 0) | !both;
     }
 }
 
-SL_SIMD_INLINE void edgePairsBody(const uint16_t* __restrict ca, const uint16_t* __restrict cb,
-                                  const uchar* __restrict ma, const uchar* __restrict mb,
+SL_SIMD_INLINE void edgePairsBody(const uint16_t* ca, const uint16_t* cb, const uchar* ma, const uchar* mb,
                                   const uchar* const* PA, const uchar* const* NA, const uchar* const* PB,
-                                  const uchar* const* NB, int bits, int n, const float* __restrict base,
-                                  float* __restrict pos, float* __restrict val, uchar* __restrict change,
-                                  int16_t* __restrict flip,
-                                  int16_t* __restrict d0, int16_t* __restrict d1) {
+                                  const uchar* const* NB, int bits, int n, float base, float step, float* pos,
+                                  float* val, uchar* change) {
     switch (bits) {
-        case 10: planeSelectFixed<10>(ca, cb, PA, NA, PB, NB, n, d0, d1); break;
-        case 11: planeSelectFixed<11>(ca, cb, PA, NA, PB, NB, n, d0, d1); break;
-        default:
-            for (int i = 0; i < n; ++i) {
-                const int c0 = ca[i], c1 = cb[i];
-                const unsigned l = static_cast<unsigned>(c0 < c1 ? c0 : c1), h = l + 1u;
-                flip[i] = static_cast<int16_t>((l ^ (l >> 1)) ^ (h ^ (h >> 1)));
-                d0[i] = 0;
-                d1[i] = 0;
-            }
-            for (int p = 0; p < bits; ++p)
-                planeDiffs(PA[p], NA[p], PB[p], NB[p], flip, static_cast<int16_t>(1 << (bits - 1 - p)), n, d0, d1);
-    }
-    for (int i = 0; i < n; ++i) {
-        const int c0 = ca[i], c1 = cb[i];
-        const int d = c1 - c0;
-        const bool both = (ma[i] != 0) & (mb[i] != 0);
-        const float f0 = static_cast<float>(d0[i]), f1 = static_cast<float>(d1[i]);
-        const bool cross = ((f0 > 0.f) != (f1 > 0.f)) & (f0 != f1);
-        const float den = cross ? f0 - f1 : 1.f;
-        pos[i] = base[i] + (cross ? f0 / den : 0.5f);
-        // Not a unit step inside the mask: NaN, which fails every comparison of interpolate().
-        const bool isEdge = ((d == 1) | (d == -1)) & both;
-        val[i] = isEdge ? static_cast<float>(c0 < c1 ? c0 : c1) + 0.5f : kNoEdge;
-        change[i] = (d != 0) | !both;
+#define SL_CASE(B) \
+    case B: return edgePairsFixed<B>(ca, cb, ma, mb, PA, NA, PB, NB, n, base, step, pos, val, change);
+        SL_GRAY_PLANE_COUNTS(SL_CASE)
+#undef SL_CASE
+        default: return;  // rejected by decodeAxis
     }
 }
 SL_SIMD_DISPATCH(void, edgePairs,
                  (const uint16_t* ca, const uint16_t* cb, const uchar* ma, const uchar* mb, const uchar* const* PA,
-                  const uchar* const* NA, const uchar* const* PB, const uchar* const* NB, int bits, int n,
-                  const float* base, float* pos, float* val, uchar* change, int16_t* flip, int16_t* d0, int16_t* d1),
-                 (ca, cb, ma, mb, PA, NA, PB, NB, bits, n, base, pos, val, change, flip, d0, d1))
+                  const uchar* const* NA, const uchar* const* PB, const uchar* const* NB, int bits, int n, float base,
+                  float step, float* pos, float* val, uchar* change),
+                 (ca, cb, ma, mb, PA, NA, PB, NB, bits, n, base, step, pos, val, change))
 
 // Value of a pixel at axis position x between edge records (lp, lv) before and (rp, rv) at or
 // after it: interpolated when both are edges one column apart, else the integer code.
@@ -139,8 +119,6 @@ SL_SIMD_INLINE float interpolate(float x, float code, bool ok, float lp, float l
     return use ? lv + (x - lp) * dv / (rp - lp) : code;
 }
 
-// One line of pixels with its edge records (pair i between pixels i and i + 1; pair n − 1 is a
-// sentinel: no edge, no change). last/next: scratch.
 // One pixel by searching for its nearest changes (the ends of a row in the fast path below).
 inline void interpolateEnd(const uint16_t* code, const uchar* mask, const float* pos, const float* val,
                            const uchar* change, int n, int x, float* out) {
@@ -153,6 +131,8 @@ inline void interpolateEnd(const uint16_t* code, const uchar* mask, const float*
                          val[ri]);
 }
 
+// One line of pixels with its edge records (pair i between pixels i and i + 1; pair n − 1 is a
+// sentinel: no edge, no change). last/next: scratch.
 SL_SIMD_INLINE void interpolateLineBody(const uint16_t* __restrict code, const uchar* __restrict mask,
                                         const float* __restrict pos, const float* __restrict val,
                                         const uchar* __restrict change, int n, int* __restrict last,
@@ -277,22 +257,11 @@ SL_SIMD_INLINE void bitPlanesFixed(const uchar* const* f, int n, int threshold, 
 SL_SIMD_INLINE void bitPlanesRowBody(const uchar* const* f, int bits, int n, int threshold, int length, uint16_t* code,
                                      uchar* mask, uchar* shading) {
     switch (bits) {
-        case 8: return bitPlanesFixed<8>(f, n, threshold, length, code, mask, shading);
-        case 9: return bitPlanesFixed<9>(f, n, threshold, length, code, mask, shading);
-        case 10: return bitPlanesFixed<10>(f, n, threshold, length, code, mask, shading);
-        case 11: return bitPlanesFixed<11>(f, n, threshold, length, code, mask, shading);
-        case 12: return bitPlanesFixed<12>(f, n, threshold, length, code, mask, shading);
-        default: break;
-    }
-    // Other plane counts: one plane at a time through the shared kernel.
-    std::vector<uint8_t> high(n, 0), weak(n, 0);
-    std::fill(code, code + n, uint16_t(0));
-    for (int p = 0; p < bits; ++p)
-        kernels::bitPlanePairRow(f[2 * p], f[2 * p + 1], n, threshold, code, weak.data(), high.data());
-    kernels::grayDecodeRow(code, n);
-    for (int i = 0; i < n; ++i) {
-        shading[i] = high[i];
-        mask[i] = (weak[i] <= 1 && high[i] >= threshold && code[i] < length) ? 255 : 0;
+#define SL_CASE(B) \
+    case B: return bitPlanesFixed<B>(f, n, threshold, length, code, mask, shading);
+        SL_GRAY_PLANE_COUNTS(SL_CASE)
+#undef SL_CASE
+        default: return;  // rejected by decodeAxis
     }
 }
 SL_SIMD_DISPATCH(void, bitPlanesRow,
@@ -304,6 +273,9 @@ SL_SIMD_DISPATCH(void, bitPlanesRow,
 
 AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
     const int bits = GrayCodeInverseEncoder::bitsFor(a.length);
+    if (bits > kMaxPlanes)
+        throw CodecError("GrayCodeInverse: an axis of " + std::to_string(a.length) + " px needs " +
+                         std::to_string(bits) + " planes, at most " + std::to_string(kMaxPlanes) + " are supported");
     const cv::Size size = frames[0].size();
     const int w = size.width, h = size.height;
     AxisMaps out;
@@ -324,11 +296,9 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
             // that stands for "no change before this pixel".
             std::vector<uint8_t> change(w, 0);
             std::vector<const uchar*> rows(2 * bits);
-            std::vector<float> pos(w, 0.f), val(w, kNoEdge), base(w);
-            std::vector<int16_t> flip(w), d0(w), d1(w);
+            std::vector<float> pos(w, 0.f), val(w, kNoEdge);
             std::vector<int> last(w), next(w);
             std::vector<const uchar*> PA(bits), NA(bits), PB(bits), NB(bits);
-            for (int x = 0; x < w; ++x) base[x] = static_cast<float>(x);
             for (int y = r0; y < r1; ++y) {
                 decodeRow(y, rows);
                 const uint16_t* code = codes.ptr<uint16_t>(y);
@@ -337,8 +307,8 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
                     PA[p] = frames[2 * p].ptr<uchar>(y), NA[p] = frames[2 * p + 1].ptr<uchar>(y);
                     PB[p] = PA[p] + 1, NB[p] = NA[p] + 1;
                 }
-                edgePairs(code, code + 1, m, m + 1, PA.data(), NA.data(), PB.data(), NB.data(), bits, w - 1,
-                          base.data(), pos.data(), val.data(), change.data(), flip.data(), d0.data(), d1.data());
+                edgePairs(code, code + 1, m, m + 1, PA.data(), NA.data(), PB.data(), NB.data(), bits, w - 1, 0.f, 1.f,
+                          pos.data(), val.data(), change.data());
                 interpolateLine(code, m, pos.data(), val.data(), change.data(), w, last.data(), next.data(),
                                 out.coord.ptr<float>(y));
             }
@@ -357,18 +327,15 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     // Edge records between rows y and y + 1 (row h − 1: sentinel, no edge, no change).
     cv::Mat pos(h, w, CV_32F, cv::Scalar(0)), val(h, w, CV_32F, cv::Scalar(kNoEdge)), change(h, w, CV_8U, cv::Scalar(0));
     kernels::forRows(h - 1, [&](int r0, int r1) {
-        std::vector<int16_t> flip(w), d0(w), d1(w);
         std::vector<const uchar*> PA(bits), NA(bits), PB(bits), NB(bits);
-        std::vector<float> base(w);
         for (int y = r0; y < r1; ++y) {
             for (int p = 0; p < bits; ++p) {
                 PA[p] = frames[2 * p].ptr<uchar>(y), NA[p] = frames[2 * p + 1].ptr<uchar>(y);
                 PB[p] = frames[2 * p].ptr<uchar>(y + 1), NB[p] = frames[2 * p + 1].ptr<uchar>(y + 1);
             }
-            std::fill(base.begin(), base.end(), static_cast<float>(y));
             edgePairs(codes.ptr<uint16_t>(y), codes.ptr<uint16_t>(y + 1), out.mask.ptr<uchar>(y),
-                      out.mask.ptr<uchar>(y + 1), PA.data(), NA.data(), PB.data(), NB.data(), bits, w, base.data(),
-                      pos.ptr<float>(y), val.ptr<float>(y), change.ptr<uchar>(y), flip.data(), d0.data(), d1.data());
+                      out.mask.ptr<uchar>(y + 1), PA.data(), NA.data(), PB.data(), NB.data(), bits, w,
+                      static_cast<float>(y), 0.f, pos.ptr<float>(y), val.ptr<float>(y), change.ptr<uchar>(y));
         }
     });
     // The scans run down and up the columns, element-wise across a stripe of columns: the
