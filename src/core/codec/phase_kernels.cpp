@@ -249,91 +249,11 @@ SL_SIMD_INLINE void unwrapRowBody(const float* phase, const float* coarse, float
 }
 SL_SIMD_DISPATCH(void, unwrapRow, (const float* phase, const float* coarse, float period, int maxK, int n, float* out, uchar* mask), (phase, coarse, period, maxK, n, out, mask))
 
-SL_SIMD_INLINE void harmonicCorrectedPhaseRowBody(const float* S, const float* C, const float* S1, const float* C1,
-                               const float* S2, const float* C2, const float* S4, const float* C4,
-                               int n, float* phase) {
-    for (int i = 0; i < n; ++i) {
-        // Reference fundamental z1 = C1 + iS1; r2 = Re(z2·conj(z1)^2)/|z1|^3, r4 likewise.
-        const float a = C1[i], b = S1[i];
-        const float m2 = a * a + b * b + 1e-20f;
-        const float m1 = std::sqrt(m2);
-        // conj(z1)^2 = (a² − b², −2ab)
-        const float q2r = a * a - b * b, q2i = -2 * a * b;
-        float r2 = (C2[i] * q2r - S2[i] * q2i) / (m2 * m1);
-        // conj(z1)^4 = (conj z1^2)^2
-        const float q4r = q2r * q2r - q2i * q2i, q4i = 2 * q2r * q2i;
-        float r4 = (C4[i] * q4r - S4[i] * q4i) / (m2 * m2 * m1);
-        r2 = r2 > 0.5f ? 0.5f : (r2 < -0.5f ? -0.5f : r2);
-        r4 = r4 > 0.5f ? 0.5f : (r4 < -0.5f ? -0.5f : r4);
-        // Measured unit vector of the 3-step group.
-        const float fm = std::sqrt(C[i] * C[i] + S[i] * S[i]) + 1e-20f;
-        const float ur = C[i] / fm, ui = S[i] / fm;
-        float er = ur, ei = ui;  // current estimate e^{iφ}
-        for (int it = 0; it < 2; ++it) {
-            // e^{3iφ}
-            const float e2r = er * er - ei * ei, e2i = 2 * er * ei;
-            const float e3r = e2r * er - e2i * ei, e3i = e2r * ei + e2i * er;
-            // d = 1 + r2·e^{−3iφ} + r4·e^{3iφ}
-            const float dr = 1 + (r2 + r4) * e3r, di = (r4 - r2) * e3i;
-            // e^{iφ} = u · conj(d)/|d|
-            const float nr = ur * dr + ui * di, ni = ui * dr - ur * di;
-            const float nm = std::sqrt(nr * nr + ni * ni) + 1e-20f;
-            er = nr / nm;
-            ei = ni / nm;
-        }
-        phase[i] = atan2p(ei, er);
-    }
-}
-SL_SIMD_DISPATCH(void, harmonicCorrectedPhaseRow, (const float* S, const float* C, const float* S1, const float* C1, const float* S2, const float* C2, const float* S4, const float* C4, int n, float* phase), (S, C, S1, C1, S2, C2, S4, C4, n, phase))
-
 SL_SIMD_INLINE void maskEdgeRowBody(const float* coord, float length, int n, uchar* mask) {
     const float edge = length - 0.5f;
     for (int i = 0; i < n; ++i) mask[i] = coord[i] < edge ? mask[i] : 0;
 }
 SL_SIMD_DISPATCH(void, maskEdgeRow, (const float* coord, float length, int n, uchar* mask), (coord, length, n, mask))
-
-SL_SIMD_INLINE void thresholdMaskRowBody(const float* value, float threshold, int n, uchar* mask) {
-    for (int i = 0; i < n; ++i) mask[i] = value[i] > threshold ? mask[i] : 0;
-}
-SL_SIMD_DISPATCH(void, thresholdMaskRow, (const float* value, float threshold, int n, uchar* mask), (value, threshold, n, mask))
-
-SL_SIMD_INLINE void saturationMaskRowBody(const uchar* maxSample, int n, uchar* mask) {
-    for (int i = 0; i < n; ++i) mask[i] = maxSample[i] < 255 ? mask[i] : 0;
-}
-SL_SIMD_DISPATCH(void, saturationMaskRow, (const uchar* maxSample, int n, uchar* mask), (maxSample, n, mask))
-
-SL_SIMD_INLINE void toShadingRowBody(const float* v, float scale, int n, uchar* out) {
-    for (int i = 0; i < n; ++i) {
-        float x = v[i] * scale + 0.5f;
-        x = x < 0 ? 0 : (x > 255 ? 255 : x);
-        out[i] = static_cast<uchar>(x);
-    }
-}
-SL_SIMD_DISPATCH(void, toShadingRow, (const float* v, float scale, int n, uchar* out), (v, scale, n, out))
-
-SL_SIMD_INLINE void bitPlaneRowBody(const uchar* frame, const uchar* reference, int n, uint16_t* code,
-                 uint8_t* minContrast) {
-    for (int i = 0; i < n; ++i) {
-        const int d = static_cast<int>(frame[i]) - static_cast<int>(reference[i]);
-        code[i] = static_cast<uint16_t>((code[i] << 1) | (d > 0 ? 1 : 0));
-        const int ad = d < 0 ? -d : d;
-        if (minContrast) minContrast[i] = static_cast<uint8_t>(std::min<int>(minContrast[i], ad));
-    }
-}
-SL_SIMD_DISPATCH(void, bitPlaneRow, (const uchar* frame, const uchar* reference, int n, uint16_t* code, uint8_t* minContrast), (frame, reference, n, code, minContrast))
-
-SL_SIMD_INLINE void bitPlanePairRowBody(const uchar* __restrict frame, const uchar* __restrict inverse, int n, int threshold,
-                     uint16_t* __restrict code, uint8_t* __restrict weak, uint8_t* __restrict strongest) {
-    for (int i = 0; i < n; ++i) {
-        const int a = frame[i], b = inverse[i];
-        const int hi = a > b ? a : b, lo = a > b ? b : a;
-        const int ad = hi - lo;
-        code[i] = static_cast<uint16_t>((code[i] << 1) | (a > b ? 1 : 0));
-        weak[i] = static_cast<uint8_t>(weak[i] + (ad < threshold ? 1 : 0));
-        strongest[i] = static_cast<uint8_t>(strongest[i] > ad ? strongest[i] : ad);
-    }
-}
-SL_SIMD_DISPATCH(void, bitPlanePairRow, (const uchar* frame, const uchar* inverse, int n, int threshold, uint16_t* code, uint8_t* weak, uint8_t* strongest), (frame, inverse, n, threshold, code, weak, strongest))
 
 SL_SIMD_INLINE void bitPlaneRowFBody(const uchar* frame, const float* reference, int n, uint16_t* code) {
     for (int i = 0; i < n; ++i)

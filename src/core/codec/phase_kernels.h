@@ -96,25 +96,6 @@ void unwrapRow(const float* phase, const float* coarse, float period, int maxK, 
 // mask &= (coord < L − 0.5).
 void maskEdgeRow(const float* coord, float length, int n, uchar* mask);
 
-// Harmonic-corrected phase of a 3-step group. A projector gamma adds harmonics B_h·cos(hφ) in
-// phase with the fundamental; a 3-step group aliases the 2nd (as e^{−2iφ}) and the 4th (as e^{4iφ})
-// into the fundamental. Their ratios to the fundamental, r2 and r4, are the same for every
-// full-range sinusoid of the projector, so they are measured on a group with enough steps (N >= 6
-// resolves harmonics 2 and 4 without aliasing) and removed from the 3-step group here:
-//   φ ← arg(F) − arg(1 + r2·e^{−3iφ} + r4·e^{3iφ}), two fixed-point steps (pass zero sums for
-//   a harmonic that is not measured).
-// (S, C): the 3-step group's sums; (S1, C1), (S2, C2), (S4, C4): the reference group's first,
-// second and fourth harmonic sums. Writes φ in [0, 2π).
-void harmonicCorrectedPhaseRow(const float* S, const float* C, const float* S1, const float* C1,
-                               const float* S2, const float* C2, const float* S4, const float* C4,
-                               int n, float* phase);
-
-// mask &= (value > threshold).
-void thresholdMaskRow(const float* value, float threshold, int n, uchar* mask);
-// mask &= (maxSample < 255): a clipped sample biases the phase, so such pixels are dropped.
-void saturationMaskRow(const uchar* maxSample, int n, uchar* mask);
-// out = sat8(scale · v).
-void toShadingRow(const float* v, float scale, int n, uchar* out);
 
 // Gray-code helpers.
 inline uint32_t grayEncode(uint32_t b) { return b ^ (b >> 1); }
@@ -126,14 +107,8 @@ inline uint32_t grayDecode(uint32_t g) {
     g ^= g >> 16;
     return g;
 }
-// code = (code << 1) | (frame > reference), and contrast = min(contrast, |frame − reference|).
-void bitPlaneRow(const uchar* frame, const uchar* reference, int n, uint16_t* code,
-                 uint8_t* minContrast);
-// code = (code << 1) | (frame > inverse); weak += (|frame − inverse| < threshold);
-// strongest = max(strongest, |frame − inverse|). For codes with inverse patterns.
-void bitPlanePairRow(const uchar* frame, const uchar* inverse, int n, int threshold, uint16_t* code,
-                     uint8_t* weak, uint8_t* strongest);
-// Same with a float reference (e.g. the mean of a phase-shift group).
+// code = (code << 1) | (frame > reference), the reference being e.g. the mean of a phase-shift
+// group.
 void bitPlaneRowF(const uchar* frame, const float* reference, int n, uint16_t* code);
 void grayDecodeRow(uint16_t* code, int n);
 
