@@ -64,7 +64,6 @@ SL_SIMD_INLINE void planeRowBody(const float* __restrict rays, const float* __re
 SL_SIMD_DISPATCH(void, planeRow, (const float* rays, const float* coord, const uchar* mask, int n, PlaneCoeffs k, float zmin, float zmax, float* out), (rays, coord, mask, n, k, zmin, zmax, out))
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define SL_HAVE_STREAMING_PLANE_ROW 1
 // planeRow for AVX-512 with the points written by non-temporal stores: a frame's cloud is tens
 // of MB that triangulation never reads back, and streaming it skips the read-for-ownership of
 // every cache line (a third of the row's memory traffic). 16 pixels per step; the pixels before
@@ -123,6 +122,13 @@ __attribute__((target("avx512f,avx512dq,avx512bw,avx512vl,fma"))) void planeRowS
     }
     _mm_sfence();  // the points are read by other threads once the row loop has joined
     planeRowBody(rays + 2 * x, coord + x, mask + x, n - x, k, zmin, zmax, out + 3 * x);
+}
+constexpr bool kHaveStreamingPlaneRow = true;
+#else
+constexpr bool kHaveStreamingPlaneRow = false;
+void planeRowStreaming(const float* rays, const float* coord, const uchar* mask, int n, PlaneCoeffs k, float zmin,
+                       float zmax, float* out) {
+    planeRow(rays, coord, mask, n, k, zmin, zmax, out);
 }
 #endif
 
@@ -437,12 +443,7 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
     out.xyz.create(size, CV_32FC3);
     out.shading = maps.shading.empty() ? cv::Mat(size, CV_8U, cv::Scalar(255)) : maps.shading;
     const bool correct = m.opt.correctProjectorDistortion && m.projectorDistorted;
-#ifdef SL_HAVE_STREAMING_PLANE_ROW
-    const bool streaming = simd::maxLevel() >= simd::Level::Avx512;
-#else
-    const bool streaming = false;
-    auto planeRowStreaming = planeRow;
-#endif
+    const bool streaming = kHaveStreamingPlaneRow && simd::maxLevel() >= simd::Level::Avx512;
     cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& r) {
         Impl::RowScratch scratch;
         for (int y = r.start; y < r.end; ++y) {
