@@ -13,6 +13,19 @@
 namespace sl {
 namespace {
 
+// Calibrates a rendered set. The default rig's camera lens has k2 and tangential terms: they are
+// freed (the spec §3.4 defaults fix them to zero and would bias k1).
+CalibrationResult calibrateSet(const VirtualCalibrationSet& set, const VirtualCalibrationOptions& vo,
+                               const sim::VirtualRig& rig) {
+    CalibratorOptions o;
+    o.target = vo.target;
+    o.screenSize = rig.projectorSize();
+    o.flags.camera = parseCalibrationFlags("fix_aspect_ratio,fix_k3");
+    Calibrator cal(o);
+    for (size_t k = 0; k < set.sequences.size(); ++k) cal.addSequence(set.sequences[k], set.names[k]);
+    return cal.calibrate();
+}
+
 TEST(VirtualCalibration, RecoversDefaultRig) {
     const sim::VirtualRig rig = sim::VirtualRig::loadDefault();
     ASSERT_TRUE(rig.radiometry.noise);  // default noise
@@ -24,15 +37,7 @@ TEST(VirtualCalibration, RecoversDefaultRig) {
     const VirtualCalibrationSet set = renderVirtualCalibrationSet(rig, vo);
     ASSERT_EQ(set.sequences.size(), 10u);
 
-    CalibratorOptions o;
-    o.target = vo.target;
-    o.screenSize = rig.projectorSize();
-    // The default rig's camera lens has k2 and tangential terms: free them (the spec §3.4
-    // defaults fix them to zero and would bias k1).
-    o.flags.camera = parseCalibrationFlags("fix_aspect_ratio,fix_k3");
-    Calibrator cal(o);
-    for (size_t k = 0; k < set.sequences.size(); ++k) cal.addSequence(set.sequences[k], set.names[k]);
-    const CalibrationResult r = cal.calibrate();
+    const CalibrationResult r = calibrateSet(set, vo, rig);
     EXPECT_EQ(r.usedViews(), 10) << r.report();
     const CalibrationData& d = r.data;
     const CalibrationData& t = set.truth;
@@ -73,13 +78,7 @@ TEST(VirtualCalibration, CircleGridWithPartialView) {
     set.sequences.push_back(scanner.renderSequence("Calibration", CodecDir::Both));
     set.names.push_back("partial");
 
-    CalibratorOptions o;
-    o.target = vo.target;
-    o.screenSize = rig.projectorSize();
-    o.flags.camera = parseCalibrationFlags("fix_aspect_ratio,fix_k3");
-    Calibrator cal(o);
-    for (size_t k = 0; k < set.sequences.size(); ++k) cal.addSequence(set.sequences[k], set.names[k]);
-    const CalibrationResult r = cal.calibrate();
+    const CalibrationResult r = calibrateSet(set, vo, rig);
     EXPECT_EQ(r.usedViews(), 6) << r.report();
     const CalibrationView& p = r.views.back();
     EXPECT_TRUE(p.detection.partial) << p.message;
