@@ -4,6 +4,7 @@
 // estimators that use only part of the frames can reach (Modulated: the carrier-removal
 // statistic alone; Micro: the three shifted frames alone). Micro must also make no period error.
 #include <cmath>
+#include <string>
 #include <cstdio>
 #include <functional>
 #include <vector>
@@ -63,14 +64,19 @@ double level(double pattern01, double offset, double gain) {
     return kAmbient + offset + kGain * gain * 255.0 * pattern01;
 }
 
-TEST(NoiseLimits, PhaseShiftModulatedReachesItsCramerRaoBound) {
+// The codec's own patterns on `view` with Gaussian noise of kSigma grey levels, decoded (h).
+DecodedMaps decodeNoisy(const std::string& codec, const SyntheticView& view) {
     const CodecParams params{kW, kH, CodecDir::Horizontal};
-    auto enc = CodecRegistry::instance().createEncoder("PhaseShiftModulated", params);
-    auto dec = CodecRegistry::instance().createDecoder("PhaseShiftModulated", params);
-    const SyntheticView view = planeView();
+    auto enc = CodecRegistry::instance().createEncoder(codec, params);
+    auto dec = CodecRegistry::instance().createDecoder(codec, params);
     Radiometry rad;
     rad.noiseSigma = kSigma;
-    const DecodedMaps maps = dec->decode(renderFrames(*enc, view, rad));
+    return dec->decode(renderFrames(*enc, view, rad));
+}
+
+TEST(NoiseLimits, PhaseShiftModulatedReachesItsCramerRaoBound) {
+    const SyntheticView view = planeView();
+    const DecodedMaps maps = decodeNoisy("PhaseShiftModulated", view);
     const CoordError e = compareCoord(maps.up, view.u, maps.mask, kW / 24.0 / 4);
     // Nine carrier frames ½(1 + cos(2πu/(W/24) − 2πx/3))·½(1 + cos(2πv/(H/16) − 2πy/3)), then the
     // three cue frames; unknowns u, v, offset, gain.
@@ -98,13 +104,8 @@ TEST(NoiseLimits, PhaseShiftModulatedReachesItsCramerRaoBound) {
 }
 
 TEST(NoiseLimits, PhaseShiftMicroReachesItsCramerRaoBoundWithoutPeriodErrors) {
-    const CodecParams params{kW, kH, CodecDir::Horizontal};
-    auto enc = CodecRegistry::instance().createEncoder("PhaseShiftMicro", params);
-    auto dec = CodecRegistry::instance().createDecoder("PhaseShiftMicro", params);
     const SyntheticView view = planeView();
-    Radiometry rad;
-    rad.noiseSigma = kSigma;
-    const DecodedMaps maps = dec->decode(renderFrames(*enc, view, rad));
+    const DecodedMaps maps = decodeNoisy("PhaseShiftMicro", view);
     const double* P = PhaseShiftMicroEncoder::kPitches;
     const CoordError e = compareCoord(maps.up, view.u, maps.mask, P[0] / 4);
     auto frames = [P](const std::vector<double>& p, bool all) {
