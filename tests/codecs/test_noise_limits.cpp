@@ -4,9 +4,9 @@
 // estimators that use only part of the frames can reach (Modulated: the carrier-removal
 // statistic alone; Micro: the three shifted frames alone). Micro must also make no period error.
 #include <cmath>
-#include <string>
 #include <cstdio>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
