@@ -21,14 +21,19 @@ SL_SIMD_INLINE void combineRowBody(const uint16_t* __restrict code, const float*
                                    const float* __restrict B, const uchar* __restrict mx, float period,
                                    int periods, int n, float* __restrict u, uchar* __restrict m,
                                    uchar* __restrict sh) {
+    // Float-only selects: with mixed integer/float conditions the AVX2 build stays scalar.
+    const float fp = static_cast<float>(periods);
     for (int x = 0; x < n; ++x) {
         const int k2 = code[x];
-        const int k1 = k2 >> 1, k2p = (k2 + 1) >> 1;
+        const float k1 = static_cast<float>(k2 >> 1), k2p = static_cast<float>((k2 + 1) >> 1);
         const float ph = phase[x];
-        const int k = ph <= 0.5f * kernels::kPi ? k2p : (ph >= 1.5f * kernels::kPi ? k2p - 1 : k1);
-        u[x] = (ph / kernels::kTwoPi + static_cast<float>(k)) * period;
-        m[x] = (B[x] > 10.0f && mx[x] < 255 && k >= 0 && k < periods) ? 255 : 0;
-        float sv = B[x] + 0.5f;
+        const float kl = ph <= 0.5f * kernels::kPi ? k2p : k1;
+        const float k = ph >= 1.5f * kernels::kPi ? k2p - 1.f : kl;
+        u[x] = (ph / kernels::kTwoPi + k) * period;
+        const float b = B[x], sat = mx[x];
+        const bool ok = (b > 10.0f) & (sat < 255.f) & (k >= 0.f) & (k < fp);
+        m[x] = static_cast<uchar>(ok ? 255.f : 0.f);
+        const float sv = b + 0.5f;
         sh[x] = static_cast<uchar>(sv > 255.f ? 255.f : sv);
     }
 }

@@ -64,11 +64,59 @@ SL_SIMD_INLINE void planeRowBody(const float* __restrict rays, const float* __re
 SL_SIMD_DISPATCH(void, planeRow, (const float* rays, const float* coord, const uchar* mask, int n, PlaneCoeffs k, float zmin, float zmax, float* out), (rays, coord, mask, n, k, zmin, zmax, out))
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+// planeRow for AVX2 + FMA with the points written by non-temporal stores (see the AVX-512
+// kernel below): 8 pixels per step, interleaved into three x, y, z vectors by in-lane shuffles.
+__attribute__((target("avx2,fma"))) void planeRowStreaming256(const float* rays, const float* coord,
+                                                             const uchar* mask, int n, PlaneCoeffs k,
+                                                             float zmin, float zmax, float* out) {
+    int x = 0;
+    while (x < n && (reinterpret_cast<uintptr_t>(out + 3 * x) & 31u) != 0) ++x;
+    planeRowBody(rays, coord, mask, x, k, zmin, zmax, out);
+    const __m256 a0 = _mm256_set1_ps(k.a0), a1 = _mm256_set1_ps(k.a1), a2 = _mm256_set1_ps(k.a2),
+                 a3 = _mm256_set1_ps(k.a3), b0 = _mm256_set1_ps(k.b0), b1 = _mm256_set1_ps(k.b1),
+                 b2 = _mm256_set1_ps(k.b2), b3 = _mm256_set1_ps(k.b3), lo = _mm256_set1_ps(zmin),
+                 hi = _mm256_set1_ps(zmax), nan = _mm256_set1_ps(kNaN);
+    for (; x + 8 <= n; x += 8) {
+        const __m256 r0 = _mm256_loadu_ps(rays + 2 * x), r1 = _mm256_loadu_ps(rays + 2 * x + 8);
+        // shuffle_ps gives pixels 0 1 4 5 | 2 3 6 7; the 64-bit permute restores the order.
+        const __m256 dx = _mm256_castpd_ps(_mm256_permute4x64_pd(
+            _mm256_castps_pd(_mm256_shuffle_ps(r0, r1, _MM_SHUFFLE(2, 0, 2, 0))), _MM_SHUFFLE(3, 1, 2, 0)));
+        const __m256 dy = _mm256_castpd_ps(_mm256_permute4x64_pd(
+            _mm256_castps_pd(_mm256_shuffle_ps(r0, r1, _MM_SHUFFLE(3, 1, 3, 1))), _MM_SHUFFLE(3, 1, 2, 0)));
+        const __m256 c = _mm256_loadu_ps(coord + x);
+        const __m256 den = _mm256_fmadd_ps(c, _mm256_fmadd_ps(b0, dx, _mm256_fmadd_ps(b1, dy, b2)),
+                                           _mm256_fmadd_ps(a0, dx, _mm256_fmadd_ps(a1, dy, a2)));
+        const __m256 z = _mm256_div_ps(_mm256_fnmsub_ps(c, b3, a3), den);  // −(a3 + c·b3) / den
+        const __m128i m8 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(mask + x));
+        const __m256 set = _mm256_castsi256_ps(
+            _mm256_cmpgt_epi32(_mm256_cvtepu8_epi32(m8), _mm256_setzero_si256()));
+        const __m256 ok = _mm256_and_ps(set, _mm256_and_ps(_mm256_cmp_ps(z, lo, _CMP_GT_OQ),
+                                                           _mm256_cmp_ps(z, hi, _CMP_LT_OQ)));
+        const __m256 X = _mm256_blendv_ps(nan, _mm256_mul_ps(z, dx), ok);
+        const __m256 Y = _mm256_blendv_ps(nan, _mm256_mul_ps(z, dy), ok);
+        const __m256 Z = _mm256_blendv_ps(nan, z, ok);
+        // x0 x2 y0 y2 | x4 x6 y4 y6,  y1 y3 z1 z3 | y5 y7 z5 z7,  z0 z2 x1 x3 | z4 z6 x5 x7
+        const __m256 xy = _mm256_shuffle_ps(X, Y, _MM_SHUFFLE(2, 0, 2, 0));
+        const __m256 yz = _mm256_shuffle_ps(Y, Z, _MM_SHUFFLE(3, 1, 3, 1));
+        const __m256 zx = _mm256_shuffle_ps(Z, X, _MM_SHUFFLE(3, 1, 2, 0));
+        // x0 y0 z0 x1 | x4 y4 z4 x5,  y1 z1 x2 y2 | y5 z5 x6 y6,  z2 x3 y3 z3 | z6 x7 y7 z7
+        const __m256 p03 = _mm256_shuffle_ps(xy, zx, _MM_SHUFFLE(2, 0, 2, 0));
+        const __m256 p14 = _mm256_shuffle_ps(yz, xy, _MM_SHUFFLE(3, 1, 2, 0));
+        const __m256 p25 = _mm256_shuffle_ps(zx, yz, _MM_SHUFFLE(3, 1, 3, 1));
+        float* o = out + 3 * x;
+        _mm256_stream_ps(o, _mm256_permute2f128_ps(p03, p14, 0x20));
+        _mm256_stream_ps(o + 8, _mm256_permute2f128_ps(p25, p03, 0x30));
+        _mm256_stream_ps(o + 16, _mm256_permute2f128_ps(p14, p25, 0x31));
+    }
+    _mm_sfence();  // the points are read by other threads once the row loop has joined
+    planeRowBody(rays + 2 * x, coord + x, mask + x, n - x, k, zmin, zmax, out + 3 * x);
+}
+
 // planeRow for AVX-512 with the points written by non-temporal stores: a frame's cloud is tens
 // of MB that triangulation never reads back, and streaming it skips the read-for-ownership of
 // every cache line (a third of the row's memory traffic). 16 pixels per step; the pixels before
 // the first 64-byte aligned point and the tail take the scalar body.
-__attribute__((target("avx512f,avx512dq,avx512bw,avx512vl,fma"))) void planeRowStreaming(
+__attribute__((target("avx512f,avx512dq,avx512bw,avx512vl,fma"))) void planeRowStreaming512(
     const float* rays, const float* coord, const uchar* mask, int n, PlaneCoeffs k, float zmin, float zmax,
     float* out) {
     int x = 0;
@@ -123,9 +171,18 @@ __attribute__((target("avx512f,avx512dq,avx512bw,avx512vl,fma"))) void planeRowS
     _mm_sfence();  // the points are read by other threads once the row loop has joined
     planeRowBody(rays + 2 * x, coord + x, mask + x, n - x, k, zmin, zmax, out + 3 * x);
 }
-constexpr bool kHaveStreamingPlaneRow = true;
+// The streaming planeRow at the widest level allowed.
+void planeRowStreaming(const float* rays, const float* coord, const uchar* mask, int n, PlaneCoeffs k, float zmin,
+                       float zmax, float* out) {
+    const int level = simd::activeLevel();
+    if (level >= static_cast<int>(simd::Level::Avx512))
+        planeRowStreaming512(rays, coord, mask, n, k, zmin, zmax, out);
+    else if (level >= static_cast<int>(simd::Level::Avx2))
+        planeRowStreaming256(rays, coord, mask, n, k, zmin, zmax, out);
+    else
+        planeRow(rays, coord, mask, n, k, zmin, zmax, out);
+}
 #else
-constexpr bool kHaveStreamingPlaneRow = false;
 void planeRowStreaming(const float* rays, const float* coord, const uchar* mask, int n, PlaneCoeffs k, float zmin,
                        float zmax, float* out) {
     planeRow(rays, coord, mask, n, k, zmin, zmax, out);
@@ -443,7 +500,6 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
     out.xyz.create(size, CV_32FC3);
     out.shading = maps.shading.empty() ? cv::Mat(size, CV_8U, cv::Scalar(255)) : maps.shading;
     const bool correct = m.opt.correctProjectorDistortion && m.projectorDistorted;
-    const bool streaming = kHaveStreamingPlaneRow && simd::maxLevel() >= simd::Level::Avx512;
     cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& r) {
         Impl::RowScratch scratch;
         for (int y = r.start; y < r.end; ++y) {
@@ -456,7 +512,7 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
                             // distorted pairs are checked after their correction
                             correct ? 1e30f : m.opt.maxEpipolarError, m.opt.minDepth,
                             m.opt.maxDepth, o);
-            else if (hasU && !correct && streaming)  // rows read back for the correction stay cached
+            else if (hasU && !correct)  // rows read back for the correction stay cached
                 planeRowStreaming(rays, maps.up.ptr<float>(y), mask, size.width, m.planeU, m.opt.minDepth,
                                   m.opt.maxDepth, o);
             else if (hasU)
