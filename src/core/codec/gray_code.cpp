@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
+#include <vector>
 
 #include <opencv2/core/utility.hpp>
 
@@ -27,46 +29,80 @@ cv::Mat grayPlane(int length, int bit) {
 
 int planesFor(int nbits, int wanted) { return std::min(nbits, wanted); }
 
-// Adds one bit plane to the per-pixel code: bit = pixel brighter than the mid-level.
-SL_SIMD_INLINE void accumulatePlaneBody(const uchar* __restrict plane, const uchar* __restrict on,
-                     const uchar* __restrict off, int n, uint16_t* __restrict code) {
-    for (int x = 0; x < n; ++x) {
-        const int mid2 = on[x] + off[x];
-        code[x] = static_cast<uint16_t>((code[x] << 1) | (2 * plane[x] > mid2 ? 1 : 0));
-    }
+// One row: every bit plane against the per-pixel mid-level (bit = 2·plane > on + off), Gray to
+// binary, then the stripe centre. 16 pixels per step in 16-bit lanes (GCC vector types, so each
+// dispatched build uses its own register width), the code staying in a register across the
+// planes; the tail takes the scalar form of the same arithmetic.
+typedef uint8_t U8x16 __attribute__((vector_size(16)));
+typedef int16_t I16x16 __attribute__((vector_size(32)));  // signed: native compares
+typedef int16_t I16x8 __attribute__((vector_size(16)));
+typedef int32_t I32x8 __attribute__((vector_size(32)));
+typedef float F32x8 __attribute__((vector_size(32)));
+// By reference: a vector return type would change the baseline build's ABI (-Wpsabi).
+SL_SIMD_INLINE void load16(const uchar* p, I16x16& out) {
+    U8x16 v;
+    std::memcpy(&v, p, sizeof v);
+    out = __builtin_convertvector(v, I16x16);
 }
-SL_SIMD_DISPATCH(void, accumulatePlane, (const uchar* plane, const uchar* on, const uchar* off, int n, uint16_t* code), (plane, on, off, n, code))
-
-// Gray -> binary over the projected (most significant) bits, then the stripe centre.
-SL_SIMD_INLINE void codeToCoordinateBody(const uint16_t* __restrict code, int n, int missing, int extent,
-                      float* __restrict coord) {
+SL_SIMD_INLINE unsigned grayToBinary(unsigned g) {
+    g ^= g >> 1;
+    g ^= g >> 2;
+    g ^= g >> 4;
+    g ^= g >> 8;
+    return g;
+}
+SL_SIMD_INLINE void grayRowBody(const uchar* const* planes, int count, const uchar* __restrict on,
+                                const uchar* __restrict off, int n, int missing, int extent,
+                                float* __restrict coord) {
     const float stripe = static_cast<float>(1 << missing);
     const float centre = (stripe - 1.f) * 0.5f;
     const float maxCoord = static_cast<float>(extent - 1);
-    for (int x = 0; x < n; ++x) {
-        unsigned g = code[x];
+    int x = 0;
+    for (; x + 16 <= n; x += 16) {
+        I16x16 a, b, g = {};
+        load16(on + x, a);
+        load16(off + x, b);
+        const I16x16 mid2 = a + b;
+        for (int p = 0; p < count; ++p) {
+            load16(planes[p] + x, a);
+            g = (g << 1) | (((mid2 - (a << 1)) >> 15) & 1);  // sign bit: 2·plane > on + off
+        }
         g ^= g >> 1;
         g ^= g >> 2;
         g ^= g >> 4;
         g ^= g >> 8;
-        const float c = static_cast<float>(static_cast<int>(g)) * stripe + centre;
+        const I16x8 lo = __builtin_shufflevector(g, g, 0, 1, 2, 3, 4, 5, 6, 7);
+        const I16x8 hi = __builtin_shufflevector(g, g, 8, 9, 10, 11, 12, 13, 14, 15);
+        F32x8 c0 = __builtin_convertvector(__builtin_convertvector(lo, I32x8), F32x8) * stripe + centre;
+        F32x8 c1 = __builtin_convertvector(__builtin_convertvector(hi, I32x8), F32x8) * stripe + centre;
+        c0 = c0 < maxCoord ? c0 : maxCoord;
+        c1 = c1 < maxCoord ? c1 : maxCoord;
+        std::memcpy(coord + x, &c0, sizeof c0);
+        std::memcpy(coord + x + 8, &c1, sizeof c1);
+    }
+    for (; x < n; ++x) {
+        const int mid2 = on[x] + off[x];
+        unsigned g = 0;
+        for (int p = 0; p < count; ++p) g = (g << 1) | (2 * planes[p][x] > mid2 ? 1u : 0u);
+        const float c = static_cast<float>(grayToBinary(g)) * stripe + centre;
         coord[x] = c < maxCoord ? c : maxCoord;
     }
 }
-SL_SIMD_DISPATCH(void, codeToCoordinate, (const uint16_t* code, int n, int missing, int extent, float* coord), (code, n, missing, extent, coord))
+SL_SIMD_DISPATCH(void, grayRow,
+                 (const uchar* const* planes, int count, const uchar* on, const uchar* off, int n, int missing,
+                  int extent, float* coord),
+                 (planes, count, on, off, n, missing, extent, coord))
 
 void decodeGray(const FrameSequence& frames, int first, int planes, int nbits, int extent,
                 cv::Mat& coord) {
     const cv::Size s = frames[0].size();
     coord.create(s, CV_32F);
     cv::parallel_for_(cv::Range(0, s.height), [&](const cv::Range& r) {
-        std::vector<uint16_t> code(s.width);
+        std::vector<const uchar*> rows(planes);
         for (int y = r.start; y < r.end; ++y) {
-            std::fill(code.begin(), code.end(), 0);
-            for (int p = 0; p < planes; ++p)
-                accumulatePlane(frames[first + p].ptr<uchar>(y), frames[0].ptr<uchar>(y),
-                                frames[1].ptr<uchar>(y), s.width, code.data());
-            codeToCoordinate(code.data(), s.width, nbits - planes, extent, coord.ptr<float>(y));
+            for (int p = 0; p < planes; ++p) rows[p] = frames[first + p].ptr<uchar>(y);
+            grayRow(rows.data(), planes, frames[0].ptr<uchar>(y), frames[1].ptr<uchar>(y), s.width,
+                    nbits - planes, extent, coord.ptr<float>(y));
         }
     });
 }
