@@ -74,12 +74,15 @@ SL_SIMD_INLINE void qualityRowBody(const float* __restrict cr, const float* __re
         dv[x] = su;  // to the upper neighbour
     }
 }
-// State of one row: the pixel's quality level (q above none, one, two or all three
-// thresholds) or kMasked.
-SL_SIMD_INLINE void levelRowBody(const float* __restrict q, const uchar* __restrict v,
-                                                        int w, float t0, float t1, float t2,
-                                                        uchar* __restrict st) {
-    for (int x = 0; x < w; ++x) {
+// Quality and state of one inner row in one pass: qualityRowBody, then the pixel's quality level
+// (q above none, one, two or all three thresholds) or kMasked.
+SL_SIMD_INLINE void qualityLevelRowBody(const float* __restrict cr, const float* __restrict up,
+                                        const float* __restrict dn, const uchar* __restrict v,
+                                        const uchar* __restrict vu, const uchar* __restrict vd, int w, float s,
+                                        float* __restrict q, float* __restrict dh, float* __restrict dv, float t0,
+                                        float t1, float t2, uchar* __restrict st) {
+    qualityRowBody(cr, up, dn, v, vu, vd, w, s, q, dh, dv);
+    for (int x = 1; x < w - 1; ++x) {
         const float qq = q[x];
         const int l = (qq > t0) + (qq > t1) + (qq > t2);
         st[x] = v[x] ? static_cast<uchar>(l) : kMasked;
@@ -90,9 +93,6 @@ SL_SIMD_INLINE void levelRowBody(const float* __restrict q, const uchar* __restr
         const uchar *__restrict v, const uchar *__restrict vu, const uchar *__restrict vd, int w, \
         float s, float *__restrict q, float *__restrict dh, float *__restrict dv
 #define SL_QROW_CALL cr, up, dn, v, vu, vd, w, s, q, dh, dv
-#define SL_LROW_ARGS \
-    const float *__restrict q, const uchar *__restrict v, int w, float t0, float t1, float t2, uchar *__restrict st
-#define SL_LROW_CALL q, v, w, t0, t1, t2, st
 SL_SIMD_DISPATCH(void, qualityRow, (SL_QROW_ARGS), (SL_QROW_CALL))
 // Histogram bin of each unwrapped pixel: floor(U) + 64, clamped to [0, 126]; 127 when the pixel
 // was not unwrapped.
@@ -121,7 +121,9 @@ SL_SIMD_DISPATCH(void, finish,
                  (const float* __restrict U, const uchar* __restrict st, int n, float k, float p,
                   float* __restrict coord, uchar* __restrict mask),
                  (U, st, n, k, p, coord, mask))
-SL_SIMD_DISPATCH(void, levelRow, (SL_LROW_ARGS), (SL_LROW_CALL))
+SL_SIMD_DISPATCH(void, qualityLevelRow,
+                 (SL_QROW_ARGS, float t0, float t1, float t2, uchar* __restrict st),
+                 (SL_QROW_CALL, t0, t1, t2, st))
 
 // One level of the fill (pointers by value, so the compiler keeps them in registers).
 struct FillLevel {
@@ -258,9 +260,7 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     float* coord = m.coord.ptr<float>();  // continuous (freshly allocated)
 
     Scratch& sc = scratch();
-    sc.qual.resize(P);
     sc.state.resize(P);
-    float* qual = sc.qual.data();
     uchar* st = sc.state.data();
     // Phases are handled in cycles: coordinate / period.
     const float toCycles = static_cast<float>(1.0 / period);
@@ -270,66 +270,80 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     sc.dh.resize(P);
     sc.dv.resize(P);
     float *dh = sc.dh.data(), *dv = sc.dv.data();
-    std::fill(qual, qual + w, 0.5f);
-    std::fill(qual + P - w, qual + P, 0.5f);
     std::fill(dh, dh + w, 0.f), std::fill(dh + P - w, dh + P, 0.f);
     std::fill(dv, dv + w, 0.f), std::fill(dv + P - w, dv + P, 0.f);
-    for (int y = 1; y < h - 1; ++y) {
+    std::fill(st, st + w, kMasked), std::fill(st + P - w, st + P, kMasked);
+    auto quality = [&](int y, float* q) {  // q: w values; the ring columns are set here
         const long r = static_cast<long>(y) * w;
-        qualityRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w, toCycles, qual + r,
+        qualityRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w, toCycles, q,
                    dh + r, dv + r);
-        qual[r] = qual[r + w - 1] = 0.5f;
-        dh[r] = dh[r + w - 1] = dv[r] = dv[r + w - 1] = 0.f;
-    }
-    // Levels at mean, +1σ, +2σ of the valid pixels' quality (statistics from every 8th row), but
+        q[0] = q[w - 1] = 0.5f;
+    };
+    // Levels at mean, +1σ, +2σ of the valid pixels' quality, from every 8th row (kSample), but
     // not below a quarter, three eighths and half of the step limit: pixels whose largest
     // difference is that far below the limit cannot be the site of an unwrapping decision
     // (the unwrapped result does not depend on their order), so a clean surface is not split
-    // into noise-driven fragments, which would only cost time.
+    // into noise-driven fragments, which would only cost time. The sampled rows also choose
+    // the seed's block.
+    constexpr int kSample = kBlock / 2;
+    const int sampled = h > 2 ? (h - 2 + kSample - 1) / kSample : 0;  // rows 1, 1 + kSample, ...
+    sc.qual.resize(static_cast<size_t>(sampled + kBlock) * w);
+    float* qs = sc.qual.data();  // sampled rows, then kBlock rows for the seed block
     double s1 = 0, s2 = 0;
     long cnt = 0;
-    for (int y = 1; y < h - 1; y += 8) {
-        const long r = static_cast<long>(y) * w;
+    for (int i = 0; i < sampled; ++i) {
+        const int y = 1 + i * kSample;
+        float* q = qs + static_cast<long>(i) * w;
+        quality(y, q);
+        const uchar* v = valid + static_cast<long>(y) * w;
         for (int x = 1; x < w - 1; ++x)
-            if (valid[r + x]) s1 += qual[r + x], s2 += double(qual[r + x]) * qual[r + x], ++cnt;
+            if (v[x]) s1 += q[x], s2 += double(q[x]) * q[x], ++cnt;
     }
     const double mean = cnt ? s1 / cnt : 0.0, sd = cnt ? std::sqrt(std::max(0.0, s2 / cnt - mean * mean)) : 0.0;
     const float t0 = std::max(float(mean), 0.25f * kMaxStep), t1 = std::max(float(mean + sd), 0.375f * kMaxStep),
                 t2 = std::max(float(mean + 2 * sd), 0.5f * kMaxStep);
-    for (int y = 0; y < h; ++y) {
-        const long r = static_cast<long>(y) * w;
-        levelRow(qual + r, valid + r, w, t0, t1, t2, st + r);
+    {
+        std::vector<float> q(w);
+        for (int y = 1; y < h - 1; ++y) {
+            const long r = static_cast<long>(y) * w;
+            qualityLevelRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w,
+                            toCycles, q.data(), dh + r, dv + r, t0, t1, t2, st + r);
+            st[r] = st[r + w - 1] = kMasked;
+            dh[r] = dh[r + w - 1] = dv[r] = dv[r + w - 1] = 0.f;
+        }
     }
 
-    // Seed: the best-quality valid pixel of the 16x16 block with the best mean quality (masked
-    // pixels count as the worst quality, so the block lies inside a good region).
+    // Seed: the best-quality valid pixel of the 16x16 block with the best mean quality over the
+    // sampled rows (masked pixels count as the worst quality, so the block lies inside a good
+    // region).
     long seed = -1;
-    {
+    if (sampled > 0) {
         const int bw = (w + kBlock - 1) / kBlock;
-        std::vector<float> colSum(w), blockMean;
+        std::vector<float> blockSum(bw);
         float bestMean = 1e9f;
         int bestBx = -1, bestBy = -1;
-        for (int by = 0; by * kBlock < h; ++by) {
-            const int y0 = by * kBlock, y1 = std::min(h, y0 + kBlock);
-            std::fill(colSum.begin(), colSum.end(), 0.f);
-            for (int y = y0; y < y1; ++y) {
-                const float* q = qual + static_cast<long>(y) * w;
-                for (int x = 0; x < w; ++x) colSum[x] += q[x];
+        for (int i0 = 0; i0 < sampled; i0 += kBlock / kSample) {
+            const int i1 = std::min(sampled, i0 + kBlock / kSample);
+            std::fill(blockSum.begin(), blockSum.end(), 0.f);
+            for (int i = i0; i < i1; ++i) {
+                const float* q = qs + static_cast<long>(i) * w;
+                for (int x = 0; x < w; ++x) blockSum[x / kBlock] += q[x];
             }
             for (int bx = 0; bx < bw; ++bx) {
                 const int x0 = bx * kBlock, x1 = std::min(w, x0 + kBlock);
-                float s = 0;
-                for (int x = x0; x < x1; ++x) s += colSum[x];
-                s /= float((x1 - x0) * (y1 - y0));
-                if (s < bestMean) bestMean = s, bestBx = bx, bestBy = by;
+                const float m = blockSum[bx] / float((x1 - x0) * (i1 - i0));
+                if (m < bestMean) bestMean = m, bestBx = bx, bestBy = 1 + i0 * kSample;
             }
         }
         float bestQ = 1e9f;
-        for (int y = bestBy * kBlock; bestBy >= 0 && y < std::min(h, (bestBy + 1) * kBlock); ++y)
+        float* q = qs + static_cast<long>(sampled) * w;
+        for (int y = bestBy; y < std::min(h - 1, bestBy + kBlock); ++y) {
+            quality(y, q);
             for (int x = bestBx * kBlock; x < std::min(w, (bestBx + 1) * kBlock); ++x) {
                 const long i = static_cast<long>(y) * w + x;
-                if (valid[i] && qual[i] < bestQ) bestQ = qual[i], seed = i;
+                if (valid[i] && q[x] < bestQ) bestQ = q[x], seed = i;
             }
+        }
     }
     const auto& ref = ref_[a.vertical ? 1 : 0];
     // With a reference, the fill starts there, so its whole region is absolute.
@@ -389,21 +403,26 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     }
     // Period offset k: coordinate = (U + k)·p.
     // hist[b]: pixels whose unwrapped cycle count floors to b; offset k puts b + k in [0, 4).
-    // (Not needed with a reference.) Bins per row into a scratch row, counted in four
-    // interleaved tables.
+    // (Not needed with a reference.) Every 4th row is binned (the choice is a majority vote over
+    // the whole region; all rows when those hold no unwrapped pixel), per row into a scratch
+    // row, counted in four interleaved tables.
     long hist[128] = {0};
     if (!ref) {
         std::vector<uchar> bins(w);
-        long h4[4][128] = {};
-        for (int y = 0; y < h; ++y) {
-            const long r = static_cast<long>(y) * w;
-            bin(U + r, st + r, w, bins.data());
-            int x = 0;
-            for (; x + 4 <= w; x += 4)
-                ++h4[0][bins[x]], ++h4[1][bins[x + 1]], ++h4[2][bins[x + 2]], ++h4[3][bins[x + 3]];
-            for (; x < w; ++x) ++h4[0][bins[x]];
+        for (int stride : {4, 1}) {
+            long h4[4][128] = {};
+            for (int y = 1; y < h; y += stride) {
+                const long r = static_cast<long>(y) * w;
+                bin(U + r, st + r, w, bins.data());
+                int x = 0;
+                for (; x + 4 <= w; x += 4)
+                    ++h4[0][bins[x]], ++h4[1][bins[x + 1]], ++h4[2][bins[x + 2]], ++h4[3][bins[x + 3]];
+                for (; x < w; ++x) ++h4[0][bins[x]];
+            }
+            long total = 0;
+            for (int b = 0; b < 127; ++b) total += hist[b] = h4[0][b] + h4[1][b] + h4[2][b] + h4[3][b];
+            if (total > 0) break;
         }
-        for (int b = 0; b < 127; ++b) hist[b] = h4[0][b] + h4[1][b] + h4[2][b] + h4[3][b];
     }
     long counts[64] = {0};
     const int kMin = -32;
