@@ -36,6 +36,23 @@ constexpr int kBlock = 16;          // seed search block (px)
 // states below, which all have bit 2 set (scanRow tests eight states at once by it).
 constexpr uchar kMasked = 4, kDone = 5, kDeferred = 6;
 
+// Row runs of level-0 pixels with a weighted union-find (fillLevelZeroByRuns).
+struct RunSet {
+    std::vector<int32_t> x0, x1, parent, pot, rowStart;
+    int32_t find(int32_t r, int32_t& p) {  // root of r; p = potential of r relative to it
+        p = 0;
+        int32_t root = r;
+        while (parent[root] != root) p += pot[root], root = parent[root];
+        int32_t acc = p;  // path compression, keeping each node's potential to the root
+        while (parent[r] != root) {
+            const int32_t next = parent[r], own = pot[r];
+            parent[r] = root, pot[r] = acc;
+            acc -= own, r = next;
+        }
+        return root;
+    }
+};
+
 // Per-thread work buffers, kept between calls: first-touching tens of MB of fresh memory per
 // sequence would cost more than the unwrapping itself.
 struct Scratch {
@@ -43,6 +60,7 @@ struct Scratch {
     std::vector<uchar> state;
     std::vector<std::vector<int32_t>> rowSeeds;
     std::vector<int32_t> deferred[4];
+    RunSet runs;
 };
 Scratch& scratch() {
     thread_local Scratch s;
@@ -124,6 +142,20 @@ SL_SIMD_DISPATCH(void, finish,
 SL_SIMD_DISPATCH(void, qualityLevelRow,
                  (SL_QROW_ARGS, float t0, float t1, float t2, uchar* __restrict st),
                  (SL_QROW_CALL, t0, t1, t2, st))
+
+// A row in cycles, u = coordinate·s, and jump[x] = round(u[x] − u[x−1]) ∈ {−1, 0, 1}: where the
+// wrapped phase restarts (jump[0] = 0).
+SL_SIMD_INLINE void cyclesRowBody(const float* __restrict cr, int w, float s, float* __restrict u,
+                                  int8_t* __restrict jump) {
+    jump[0] = 0;
+    for (int x = 1; x < w; ++x) {
+        const float d = (cr[x] - cr[x - 1]) * s;
+        jump[x] = static_cast<int8_t>((d > 0.5f ? 1.f : 0.f) - (d < -0.5f ? 1.f : 0.f));
+    }
+    for (int x = 0; x < w; ++x) u[x] = cr[x] * s;
+}
+SL_SIMD_DISPATCH(void, cyclesRow, (const float* __restrict cr, int w, float s, float* __restrict u, int8_t* __restrict jump),
+                 (cr, w, s, u, jump))
 
 // One level of the fill (pointers by value, so the compiler keeps them in registers).
 struct FillLevel {
@@ -237,6 +269,124 @@ long fillRow(const FillLevel& f, std::vector<int32_t>& seeds, std::vector<int32_
         pushed += scanRow(f, x0, x1, f.w, below);
     }
     return pushed;
+}
+
+// Level 0 by row runs. When the first threshold is within the step limit, every difference
+// between two 4-neighbours of level 0 is below the limit (a pixel's quality is its largest
+// one), so level 0 needs no step tests and its elementary loops carry no residue: the region
+// it reaches from the seed is the seed's connected component of level-0 pixels, unwrapped by
+// any spanning tree. Runs of level-0 pixels are unwrapped along the row (U = wrapped phase +
+// a running integer), then joined to the overlapping runs of the row above by a union-find
+// whose weights are the integer offsets between runs. The seed's component is marked done;
+// its pixels next to a pixel still to unwrap become the seeds of the usual fill, which then
+// defers the worse pixels exactly as the per-pixel fill of level 0 would.
+
+// Returns false (nothing changed) when the seed is not a level-0 pixel.
+bool fillLevelZeroByRuns(float* U, const float* coord, const float* dv, uchar* st, int w, int h, float toCycles,
+                         int32_t seed, RunSet& rs, std::vector<std::vector<int32_t>>& rows, long& pending) {
+    if (st[seed] != 0) return false;
+    rs.x0.clear(), rs.x1.clear(), rs.parent.clear(), rs.pot.clear();
+    rs.rowStart.assign(h + 1, 0);
+    std::vector<int8_t> jump(w);
+    for (int y = 1; y < h - 1; ++y) {
+        rs.rowStart[y] = static_cast<int32_t>(rs.x0.size());
+        const long r = static_cast<long>(y) * w;
+        const uchar* sr = st + r;
+        float* ur = U + r;
+        cyclesRow(coord + r, w, toCycles, ur, jump.data());  // in place: U is written over coord
+        const int8_t* jr = jump.data();
+        for (int x = 1; x < w - 1;) {
+            uint64_t word;
+            if (x + 8 <= w) {  // eight pixels, none of level 0 (no zero byte)
+                std::memcpy(&word, sr + x, 8);
+                if (((word - 0x0101010101010101ull) & ~word & 0x8080808080808080ull) == 0) {
+                    x += 8;
+                    continue;
+                }
+            }
+            if (sr[x] != 0) {
+                ++x;
+                continue;
+            }
+            // A run starts at x; U = u + n, n = −(jumps since the start). The ring is kMasked,
+            // so the run ends inside the row.
+            const int32_t x0 = x++;
+            float n = 0.f;
+            while (sr[x] == 0) {
+                if (x + 8 <= w) {  // eight level-0 pixels without a jump
+                    uint64_t j8;
+                    std::memcpy(&word, sr + x, 8);
+                    std::memcpy(&j8, jr + x, 8);
+                    if ((word | j8) == 0) {
+                        for (int i = 0; i < 8; ++i) ur[x + i] += n;
+                        x += 8;
+                        continue;
+                    }
+                }
+                n -= static_cast<float>(jr[x]);
+                ur[x] += n;
+                ++x;
+            }
+            const int32_t id = static_cast<int32_t>(rs.x0.size());
+            rs.x0.push_back(x0), rs.x1.push_back(x - 1), rs.parent.push_back(id), rs.pot.push_back(0);
+        }
+        rs.rowStart[y + 1] = static_cast<int32_t>(rs.x0.size());
+        if (y == 1) continue;
+        // Join with the overlapping runs of the row above (two pointers over both sorted lists).
+        int32_t a = rs.rowStart[y - 1];
+        const int32_t aEnd = rs.rowStart[y];
+        for (int32_t b = rs.rowStart[y]; b < rs.rowStart[y + 1]; ++b) {
+            while (a < aEnd && rs.x1[a] < rs.x0[b]) ++a;
+            for (int32_t c = a; c < aEnd && rs.x0[c] <= rs.x1[b]; ++c) {
+                const int32_t x = std::max(rs.x0[b], rs.x0[c]);
+                const long i = r + x;
+                // potential(b) − potential(c) = k makes U(b) − U(c) the wrapped difference dv.
+                const int32_t k = static_cast<int32_t>(kernels::roundNearest(dv[i] - (U[i] - U[i - w])));
+                int32_t pb, pc;
+                const int32_t rb = rs.find(b, pb), rc = rs.find(c, pc);
+                if (rb != rc) rs.parent[rb] = rc, rs.pot[rb] = k + pc - pb;
+            }
+        }
+    }
+    // The seed's run and component.
+    const int sy = seed / w, sx = seed % w;
+    int32_t seedRun = -1;
+    for (int32_t b = rs.rowStart[sy]; b < rs.rowStart[sy + 1]; ++b)
+        if (rs.x0[b] <= sx && sx <= rs.x1[b]) seedRun = b;
+    int32_t pSeed;
+    const int32_t root = rs.find(seedRun, pSeed);
+    for (int y = 1; y < h - 1; ++y) {
+        const long r = static_cast<long>(y) * w;
+        for (int32_t b = rs.rowStart[y]; b < rs.rowStart[y + 1]; ++b) {
+            int32_t pb;
+            if (rs.find(b, pb) != root) continue;
+            const float off = static_cast<float>(pb - pSeed);
+            for (int32_t x = rs.x0[b]; x <= rs.x1[b]; ++x) U[r + x] += off;
+            std::memset(st + r + rs.x0[b], kDone, rs.x1[b] - rs.x0[b] + 1);
+        }
+    }
+    // Seeds of the fill: done pixels with a 4-neighbour still to unwrap (state 0..3).
+    for (int y = 1; y < h - 1; ++y) {
+        const long r = static_cast<long>(y) * w;
+        for (int32_t b = rs.rowStart[y]; b < rs.rowStart[y + 1]; ++b) {
+            if (st[r + rs.x0[b]] != kDone) continue;
+            for (int32_t x = rs.x0[b]; x <= rs.x1[b]; ++x) {
+                const long i = r + x;
+                if (x > rs.x0[b] && x + 8 <= rs.x1[b]) {  // x..x+7 inside: left and right are done
+                    uint64_t above, below;
+                    std::memcpy(&above, st + i - w, 8);
+                    std::memcpy(&below, st + i + w, 8);
+                    if ((above & below & 0x0404040404040404ull) == 0x0404040404040404ull) {
+                        x += 7;
+                        continue;
+                    }
+                }
+                if (st[i - 1] <= 3 || st[i + 1] <= 3 || st[i - w] <= 3 || st[i + w] <= 3)
+                    rows[y].push_back(static_cast<int32_t>(i)), ++pending;
+            }
+        }
+    }
+    return true;
 }
 }  // namespace
 
@@ -381,9 +531,11 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         for (auto& d : sc.deferred) d.clear();
         long pending = 0;
         const int32_t s = static_cast<int32_t>(seed);
-        U[s] = coord[s] * toCycles;  // U is written over coord
-        st[s] = kDone;
-        rows[s / w].push_back(s), ++pending;
+        if (t0 > kMaxStep || !fillLevelZeroByRuns(U, coord, dv, st, w, h, toCycles, s, sc.runs, rows, pending)) {
+            U[s] = coord[s] * toCycles;  // U is written over coord
+            st[s] = kDone;
+            rows[s / w].push_back(s), ++pending;
+        }
         for (int level = 0; level < 4; ++level) {
             for (const int32_t j : sc.deferred[level]) {
                 st[j] = kDone;
