@@ -88,6 +88,37 @@ TEST(DescatterUnwrapSpeedPath, UnwrapWithReferenceDecodesTheSameAtEveryLevel) {
     }
 }
 
+// PhaseShift3Unwrap unwraps level 0 by row runs when it starts from a level-0 pixel and by the
+// per-pixel fill otherwise. A reference on the depth step of the stepped view (its left
+// neighbour lies 0.4 periods away, the worst level) forces the per-pixel fill; one a little to
+// the right of the step starts the run path. Both unwrap the region right of the step, to the
+// same coordinates and without a period error.
+TEST(DescatterUnwrapSpeedPath, UnwrapRunPathAndPerPixelFillAgree) {
+    const CodecParams p{kW, kH, CodecDir::Horizontal};
+    auto enc = CodecRegistry::instance().createEncoder("PhaseShift3Unwrap", p);
+    auto dec = CodecRegistry::instance().createDecoder("PhaseShift3Unwrap", p);
+    auto* unwrap = static_cast<PhaseShift3UnwrapDecoder*>(dec.get());
+    const SyntheticView view = steppedView();
+    Radiometry rad;
+    rad.noiseSigma = 1.0;
+    const FrameSequence frames = renderFrames(*enc, view, rad);
+    cv::Mat right(view.u.size(), CV_8U, cv::Scalar(0));
+    right.colRange(252, right.cols).setTo(255);
+    DecodedMaps maps[2];
+    const cv::Point refs[2] = {{320, 150}, {250, 150}};  // run path, per-pixel fill
+    for (int i = 0; i < 2; ++i) {
+        unwrap->setReference(refs[i], view.u.at<double>(refs[i]));
+        maps[i] = dec->decode(frames);
+        const CoordError e = compareCoord(maps[i].up, view.u, maps[i].mask, 0.25 * kW / 4, right);
+        EXPECT_EQ(e.bad, 0) << "reference " << refs[i];
+        EXPECT_GT(e.completeness(), 0.95) << "reference " << refs[i];
+        EXPECT_LT(e.rms, 0.5) << "reference " << refs[i];  // px
+    }
+    const cv::Mat both = maps[0].mask & maps[1].mask & right;
+    EXPECT_GT(cv::countNonZero(both), 0.95 * cv::countNonZero(right));
+    EXPECT_LT(worstDiff(maps[0].up, maps[1].up, both), 1e-3);  // px
+}
+
 // Both directions (the 2x2 solve) with a linear projector, and one direction through an
 // uncompensated gamma of 2.2 (the linearisation path), at every level against the baseline.
 TEST(DescatterUnwrapSpeedPath, DescatterBothAndGammaPathsDecodeTheSameAtEveryLevel) {
