@@ -44,13 +44,6 @@ SL_SIMD_INLINE void load16(const uchar* p, I16x16& out) {
     std::memcpy(&v, p, sizeof v);
     out = __builtin_convertvector(v, I16x16);
 }
-SL_SIMD_INLINE unsigned grayToBinary(unsigned g) {
-    g ^= g >> 1;
-    g ^= g >> 2;
-    g ^= g >> 4;
-    g ^= g >> 8;
-    return g;
-}
 SL_SIMD_INLINE void grayRowBody(const uchar* const* planes, int count, const uchar* __restrict on,
                                 const uchar* __restrict off, int n, int missing, int extent,
                                 float* __restrict coord) {
@@ -67,7 +60,7 @@ SL_SIMD_INLINE void grayRowBody(const uchar* const* planes, int count, const uch
             load16(planes[p] + x, a);
             g = (g << 1) | (((mid2 - (a << 1)) >> 15) & 1);  // sign bit: 2·plane > on + off
         }
-        g ^= g >> 1;
+        g ^= g >> 1;  // Gray to binary (grayDecode in 16-bit lanes)
         g ^= g >> 2;
         g ^= g >> 4;
         g ^= g >> 8;
@@ -84,7 +77,7 @@ SL_SIMD_INLINE void grayRowBody(const uchar* const* planes, int count, const uch
         const int mid2 = on[x] + off[x];
         unsigned g = 0;
         for (int p = 0; p < count; ++p) g = (g << 1) | (2 * planes[p][x] > mid2 ? 1u : 0u);
-        const float c = static_cast<float>(grayToBinary(g)) * stripe + centre;
+        const float c = static_cast<float>(grayDecode(g)) * stripe + centre;
         coord[x] = c < maxCoord ? c : maxCoord;
     }
 }
