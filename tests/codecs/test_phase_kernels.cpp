@@ -65,10 +65,33 @@ TEST(PhaseKernels, UnwrapMasksInconsistentCoarseEstimates) {
 
 TEST(PhaseKernels, GrayCodeRoundTripsEveryValue) {
     for (uint32_t c = 0; c < 4096; ++c) EXPECT_EQ(grayDecode(grayEncode(c)), c);
-    std::vector<uint16_t> codes(2048);
-    for (int c = 0; c < 2048; ++c) codes[c] = static_cast<uint16_t>(grayEncode(c));
-    grayDecodeRow(codes.data(), 2048);
-    for (int c = 0; c < 2048; ++c) ASSERT_EQ(codes[c], c);
+}
+
+// grayCodeRow: 11 Gray planes of every code 0..2047 on a row of 2051 pixels (the last three
+// repeat codes 0..2; not a multiple of the 16-pixel step, so the scalar tail runs too). A bit is set only when the frame is strictly above the reference; the
+// references include values equal to the frame and below zero.
+TEST(PhaseKernels, GrayCodeRowDecodesEveryCodeAgainstItsReference) {
+    constexpr int kBits = 11, kN = 2051;
+    std::vector<std::vector<uchar>> planes(kBits, std::vector<uchar>(kN));
+    std::vector<float> reference(kN);
+    for (int c = 0; c < kN; ++c) {
+        const uint32_t g = grayEncode(static_cast<uint32_t>(c % 2048));
+        const int kind = c % 4;
+        // reference 100.5, 100 (frames of 0-bits are exactly 100), 99.99, or −3 with 0-bits of 0
+        reference[c] = kind == 0 ? 100.5f : kind == 1 ? 100.f : kind == 2 ? 99.99f : -3.f;
+        const uchar zero = kind == 1 ? 100 : kind == 3 ? 0 : 10, one = kind == 3 ? 1 : 200;
+        for (int p = 0; p < kBits; ++p) planes[p][c] = ((g >> (kBits - 1 - p)) & 1u) ? one : zero;
+    }
+    std::vector<const uchar*> rows;
+    for (auto& pl : planes) rows.push_back(pl.data());
+    std::vector<uint16_t> code(kN);
+    grayCodeRow(rows.data(), kBits, reference.data(), kN, code.data());
+    for (int c = 0; c < kN; ++c) {
+        // kind 2: 0-bits of 10 lie below 99.99, kind 3: 0-bits of 0 lie above −3 (every bit set)
+        const int kind = c % 4;
+        const uint32_t expect = kind == 3 ? grayDecode((1u << kBits) - 1) : static_cast<uint32_t>(c % 2048);
+        ASSERT_EQ(code[c], expect) << "code " << c;
+    }
 }
 
 TEST(PhaseKernels, PhaseVectorFollowsTheSpec) {

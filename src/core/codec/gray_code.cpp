@@ -30,20 +30,15 @@ cv::Mat grayPlane(int length, int bit) {
 int planesFor(int nbits, int wanted) { return std::min(nbits, wanted); }
 
 // One row: every bit plane against the per-pixel mid-level (bit = 2·plane > on + off), Gray to
-// binary, then the stripe centre. 16 pixels per step in 16-bit lanes (GCC vector types, so each
-// dispatched build uses its own register width), the code staying in a register across the
-// planes; the tail takes the scalar form of the same arithmetic.
-typedef uint8_t U8x16 __attribute__((vector_size(16)));
-typedef int16_t I16x16 __attribute__((vector_size(32)));  // signed: native compares
-typedef int16_t I16x8 __attribute__((vector_size(16)));
-typedef int32_t I32x8 __attribute__((vector_size(32)));
-typedef float F32x8 __attribute__((vector_size(32)));
-// By reference: a vector return type would change the baseline build's ABI (-Wpsabi).
-SL_SIMD_INLINE void load16(const uchar* p, I16x16& out) {
-    U8x16 v;
-    std::memcpy(&v, p, sizeof v);
-    out = __builtin_convertvector(v, I16x16);
-}
+// binary, then the stripe centre. 16 pixels per step in 16-bit lanes (kernels::I16x16), the code
+// staying in a register across the planes; the tail takes the scalar form of the same arithmetic.
+using kernels::appendBit;
+using kernels::grayDecode16;
+using kernels::I16x16;
+using kernels::I16x8;
+using kernels::I32x8;
+using kernels::F32x8;
+using kernels::load16;
 SL_SIMD_INLINE void grayRowBody(const uchar* const* planes, int count, const uchar* __restrict on,
                                 const uchar* __restrict off, int n, int missing, int extent,
                                 float* __restrict coord) {
@@ -58,12 +53,9 @@ SL_SIMD_INLINE void grayRowBody(const uchar* const* planes, int count, const uch
         const I16x16 mid2 = a + b;
         for (int p = 0; p < count; ++p) {
             load16(planes[p] + x, a);
-            g = (g << 1) | (((mid2 - (a << 1)) >> 15) & 1);  // sign bit: 2·plane > on + off
+            appendBit(g, a << 1, mid2);  // 2·plane > on + off
         }
-        g ^= g >> 1;  // Gray to binary (grayDecode in 16-bit lanes)
-        g ^= g >> 2;
-        g ^= g >> 4;
-        g ^= g >> 8;
+        grayDecode16(g);
         const I16x8 lo = __builtin_shufflevector(g, g, 0, 1, 2, 3, 4, 5, 6, 7);
         const I16x8 hi = __builtin_shufflevector(g, g, 8, 9, 10, 11, 12, 13, 14, 15);
         F32x8 c0 = __builtin_convertvector(__builtin_convertvector(lo, I32x8), F32x8) * stripe + centre;

@@ -80,14 +80,13 @@ AxisMaps GrayCodePhaseShiftDecoder::decodeAxis(const cv::Mat* frames, const Code
         float *A = s.row(0), *phase = s.row(1), *B = s.row(2);
         std::vector<uchar> mx(n);
         std::vector<uint16_t> code(n);
-        std::vector<const uchar*> rows(N);
+        std::vector<const uchar*> rows(N), planeRows(planes);
         for (int y = r0; y < r1; ++y) {
             for (int k = 0; k < N; ++k) rows[k] = frames[k].ptr<uchar>(y);
             std::fill(mx.begin(), mx.end(), uchar(0));
             kernels::phaseGroupRow(rows.data(), w, n, phase, B, A, mx.data());
-            std::fill(code.begin(), code.end(), uint16_t(0));
-            for (int p = 0; p < planes; ++p) kernels::bitPlaneRowF(frames[N + p].ptr<uchar>(y), A, n, code.data());
-            kernels::grayDecodeRow(code.data(), n);
+            for (int p = 0; p < planes; ++p) planeRows[p] = frames[N + p].ptr<uchar>(y);
+            kernels::grayCodeRow(planeRows.data(), planes, A, n, code.data());
             combineRow(code.data(), phase, B, mx.data(), period, periods, n, out.coord.ptr<float>(y),
                        out.mask.ptr<uchar>(y), out.shading.ptr<uchar>(y));
         }

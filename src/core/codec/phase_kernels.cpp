@@ -255,23 +255,36 @@ SL_SIMD_INLINE void maskEdgeRowBody(const float* coord, float length, int n, uch
 }
 SL_SIMD_DISPATCH(void, maskEdgeRow, (const float* coord, float length, int n, uchar* mask), (coord, length, n, mask))
 
-SL_SIMD_INLINE void bitPlaneRowFBody(const uchar* frame, const float* reference, int n, uint16_t* code) {
-    for (int i = 0; i < n; ++i)
-        code[i] = static_cast<uint16_t>((code[i] << 1) | (frame[i] > reference[i] ? 1 : 0));
-}
-SL_SIMD_DISPATCH(void, bitPlaneRowF, (const uchar* frame, const float* reference, int n, uint16_t* code), (frame, reference, n, code))
-
-SL_SIMD_INLINE void grayDecodeRowBody(uint16_t* code, int n) {
-    for (int i = 0; i < n; ++i) {
-        uint16_t g = code[i];
-        g ^= g >> 1;
-        g ^= g >> 2;
-        g ^= g >> 4;
-        g ^= g >> 8;
-        code[i] = g;
+SL_SIMD_INLINE void grayCodeRowBody(const uchar* const* planes, int count, const float* __restrict reference,
+                                    int n, uint16_t* __restrict code) {
+    int x = 0;
+    for (; x + 16 <= n; x += 16) {
+        // frame > reference ⇔ frame > ⌊reference⌋ for integer frames (−1 below zero).
+        F32x8 r0, r1;
+        std::memcpy(&r0, reference + x, sizeof r0);
+        std::memcpy(&r1, reference + x + 8, sizeof r1);
+        r0 = r0 < 0.f ? -1.f : r0;
+        r1 = r1 < 0.f ? -1.f : r1;
+        const I16x8 m0 = __builtin_convertvector(__builtin_convertvector(r0, I32x8), I16x8);
+        const I16x8 m1 = __builtin_convertvector(__builtin_convertvector(r1, I32x8), I16x8);
+        const I16x16 mid = __builtin_shufflevector(m0, m1, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        I16x16 a, g = {};
+        for (int p = 0; p < count; ++p) {
+            load16(planes[p] + x, a);
+            appendBit(g, a, mid);
+        }
+        grayDecode16(g);
+        std::memcpy(code + x, &g, sizeof g);
+    }
+    for (; x < n; ++x) {
+        uint32_t g = 0;
+        for (int p = 0; p < count; ++p) g = (g << 1) | (planes[p][x] > reference[x] ? 1u : 0u);
+        code[x] = static_cast<uint16_t>(grayDecode(g));
     }
 }
-SL_SIMD_DISPATCH(void, grayDecodeRow, (uint16_t* code, int n), (code, n))
+SL_SIMD_DISPATCH(void, grayCodeRow,
+                 (const uchar* const* planes, int count, const float* reference, int n, uint16_t* code),
+                 (planes, count, reference, n, code))
 
 cv::Mat phaseRowPattern(int length, double phi0, double period) {
     cv::Mat row(1, length, CV_8U);

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <functional>
 #include <vector>
 
@@ -107,10 +108,33 @@ inline uint32_t grayDecode(uint32_t g) {
     g ^= g >> 16;
     return g;
 }
-// code = (code << 1) | (frame > reference), the reference being e.g. the mean of a phase-shift
-// group.
-void bitPlaneRowF(const uchar* frame, const float* reference, int n, uint16_t* code);
-void grayDecodeRow(uint16_t* code, int n);
+// The binary code of `count` Gray bit planes (most significant first) on a row, bit = frame >
+// reference (e.g. the mean of a phase-shift group, ≥ 0).
+void grayCodeRow(const uchar* const* planes, int count, const float* reference, int n, uint16_t* code);
+
+// 16 pixels in 16-bit lanes, for the bit-plane kernels. GCC vector types, so every dispatched
+// build uses its own register width; signed lanes, whose compares and shifts SSE2 and AVX2 have.
+typedef uint8_t U8x16 __attribute__((vector_size(16)));
+typedef int16_t I16x16 __attribute__((vector_size(32)));
+typedef int16_t I16x8 __attribute__((vector_size(16)));
+typedef int32_t I32x8 __attribute__((vector_size(32)));
+typedef float F32x8 __attribute__((vector_size(32)));
+// By reference: a vector return type would change the baseline build's ABI (-Wpsabi).
+SL_SIMD_INLINE void load16(const uchar* p, I16x16& out) {
+    U8x16 v;
+    std::memcpy(&v, p, sizeof v);
+    out = __builtin_convertvector(v, I16x16);
+}
+// Appends one bit: g = (g << 1) | (a > mid), from the sign of mid − a (|a|, |mid| < 2^14).
+SL_SIMD_INLINE void appendBit(I16x16& g, const I16x16& a, const I16x16& mid) {
+    g = (g << 1) | (((mid - a) >> 15) & 1);
+}
+SL_SIMD_INLINE void grayDecode16(I16x16& g) {
+    g ^= g >> 1;
+    g ^= g >> 2;
+    g ^= g >> 4;
+    g ^= g >> 8;
+}
 
 // The sinusoid of SLStudio's `phaseVector` (spec §1.2): v(i) = trunc8(255·½(1 + cos(2πi/p − φ0))),
 // evaluated in single precision, as a 1 x length CV_8U row.
