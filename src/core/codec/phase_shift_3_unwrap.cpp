@@ -61,6 +61,7 @@ struct Scratch {
     std::vector<std::vector<int32_t>> rowSeeds;
     std::vector<int32_t> deferred[4];
     RunSet runs;
+    std::vector<int8_t> jump;
 };
 Scratch& scratch() {
     thread_local Scratch s;
@@ -93,17 +94,20 @@ SL_SIMD_INLINE void qualityRowBody(const float* __restrict cr, const float* __re
     }
 }
 // Quality and state of one inner row in one pass: qualityRowBody, then the pixel's quality level
-// (q above none, one, two or all three thresholds) or kMasked.
+// (q above none, one, two or all three thresholds) or kMasked, and jump[x] = round(u[x] − u[x−1])
+// ∈ {−1, 0, 1} for the phase u in cycles: where the wrapped phase restarts.
 SL_SIMD_INLINE void qualityLevelRowBody(const float* __restrict cr, const float* __restrict up,
                                         const float* __restrict dn, const uchar* __restrict v,
                                         const uchar* __restrict vu, const uchar* __restrict vd, int w, float s,
                                         float* __restrict q, float* __restrict dh, float* __restrict dv, float t0,
-                                        float t1, float t2, uchar* __restrict st) {
+                                        float t1, float t2, uchar* __restrict st, int8_t* __restrict jump) {
     qualityRowBody(cr, up, dn, v, vu, vd, w, s, q, dh, dv);
     for (int x = 1; x < w - 1; ++x) {
         const float qq = q[x];
         const int l = (qq > t0) + (qq > t1) + (qq > t2);
         st[x] = v[x] ? static_cast<uchar>(l) : kMasked;
+        const float d = (cr[x] - cr[x - 1]) * s;
+        jump[x] = static_cast<int8_t>((d > 0.5f ? 1.f : 0.f) - (d < -0.5f ? 1.f : 0.f));
     }
 }
 #define SL_QROW_ARGS                                                                              \
@@ -140,22 +144,8 @@ SL_SIMD_DISPATCH(void, finish,
                   float* __restrict coord, uchar* __restrict mask),
                  (U, st, n, k, p, coord, mask))
 SL_SIMD_DISPATCH(void, qualityLevelRow,
-                 (SL_QROW_ARGS, float t0, float t1, float t2, uchar* __restrict st),
-                 (SL_QROW_CALL, t0, t1, t2, st))
-
-// A row in cycles, u = coordinate·s, and jump[x] = round(u[x] − u[x−1]) ∈ {−1, 0, 1}: where the
-// wrapped phase restarts (jump[0] = 0).
-SL_SIMD_INLINE void cyclesRowBody(const float* __restrict cr, int w, float s, float* __restrict u,
-                                  int8_t* __restrict jump) {
-    jump[0] = 0;
-    for (int x = 1; x < w; ++x) {
-        const float d = (cr[x] - cr[x - 1]) * s;
-        jump[x] = static_cast<int8_t>((d > 0.5f ? 1.f : 0.f) - (d < -0.5f ? 1.f : 0.f));
-    }
-    for (int x = 0; x < w; ++x) u[x] = cr[x] * s;
-}
-SL_SIMD_DISPATCH(void, cyclesRow, (const float* __restrict cr, int w, float s, float* __restrict u, int8_t* __restrict jump),
-                 (cr, w, s, u, jump))
+                 (SL_QROW_ARGS, float t0, float t1, float t2, uchar* __restrict st, int8_t* __restrict jump),
+                 (SL_QROW_CALL, t0, t1, t2, st, jump))
 
 // One level of the fill (pointers by value, so the compiler keeps them in registers).
 struct FillLevel {
@@ -282,19 +272,17 @@ long fillRow(const FillLevel& f, std::vector<int32_t>& seeds, std::vector<int32_
 // defers the worse pixels exactly as the per-pixel fill of level 0 would.
 
 // Returns false (nothing changed) when the seed is not a level-0 pixel.
-bool fillLevelZeroByRuns(float* U, const float* coord, const float* dv, uchar* st, int w, int h, float toCycles,
+bool fillLevelZeroByRuns(float* U, const float* dv, const int8_t* jump, uchar* st, int w, int h, float toCycles,
                          int32_t seed, RunSet& rs, std::vector<std::vector<int32_t>>& rows, long& pending) {
     if (st[seed] != 0) return false;
     rs.x0.clear(), rs.x1.clear(), rs.parent.clear(), rs.pot.clear();
     rs.rowStart.assign(h + 1, 0);
-    std::vector<int8_t> jump(w);
     for (int y = 1; y < h - 1; ++y) {
         rs.rowStart[y] = static_cast<int32_t>(rs.x0.size());
         const long r = static_cast<long>(y) * w;
         const uchar* sr = st + r;
-        float* ur = U + r;
-        cyclesRow(coord + r, w, toCycles, ur, jump.data());  // in place: U is written over coord
-        const int8_t* jr = jump.data();
+        float* ur = U + r;  // the coordinate in px, replaced by U in cycles along each run
+        const int8_t* jr = jump + r;
         for (int x = 1; x < w - 1;) {
             uint64_t word;
             if (x + 8 <= w) {  // eight pixels, none of level 0 (no zero byte)
@@ -310,7 +298,8 @@ bool fillLevelZeroByRuns(float* U, const float* coord, const float* dv, uchar* s
             }
             // A run starts at x; U = u + n, n = −(jumps since the start). The ring is kMasked,
             // so the run ends inside the row.
-            const int32_t x0 = x++;
+            const int32_t x0 = x;
+            ur[x++] *= toCycles;
             float n = 0.f;
             while (sr[x] == 0) {
                 if (x + 8 <= w) {  // eight level-0 pixels without a jump
@@ -318,13 +307,13 @@ bool fillLevelZeroByRuns(float* U, const float* coord, const float* dv, uchar* s
                     std::memcpy(&word, sr + x, 8);
                     std::memcpy(&j8, jr + x, 8);
                     if ((word | j8) == 0) {
-                        for (int i = 0; i < 8; ++i) ur[x + i] += n;
+                        for (int i = 0; i < 8; ++i) ur[x + i] = ur[x + i] * toCycles + n;
                         x += 8;
                         continue;
                     }
                 }
                 n -= static_cast<float>(jr[x]);
-                ur[x] += n;
+                ur[x] = ur[x] * toCycles + n;
                 ++x;
             }
             const int32_t id = static_cast<int32_t>(rs.x0.size());
@@ -419,6 +408,8 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     // differences to the left and upper neighbours, which the fill then only reads.
     sc.dh.resize(P);
     sc.dv.resize(P);
+    sc.jump.resize(P);
+    int8_t* jump = sc.jump.data();  // read only inside level-0 runs, which the ring bounds
     float *dh = sc.dh.data(), *dv = sc.dv.data();
     std::fill(dh, dh + w, 0.f), std::fill(dh + P - w, dh + P, 0.f);
     std::fill(dv, dv + w, 0.f), std::fill(dv + P - w, dv + P, 0.f);
@@ -457,7 +448,7 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         for (int y = 1; y < h - 1; ++y) {
             const long r = static_cast<long>(y) * w;
             qualityLevelRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w,
-                            toCycles, q.data(), dh + r, dv + r, t0, t1, t2, st + r);
+                            toCycles, q.data(), dh + r, dv + r, t0, t1, t2, st + r, jump + r);
             st[r] = st[r + w - 1] = kMasked;
             dh[r] = dh[r + w - 1] = dv[r] = dv[r + w - 1] = 0.f;
         }
@@ -531,7 +522,7 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         for (auto& d : sc.deferred) d.clear();
         long pending = 0;
         const int32_t s = static_cast<int32_t>(seed);
-        if (t0 > kMaxStep || !fillLevelZeroByRuns(U, coord, dv, st, w, h, toCycles, s, sc.runs, rows, pending)) {
+        if (t0 > kMaxStep || !fillLevelZeroByRuns(U, dv, sc.jump.data(), st, w, h, toCycles, s, sc.runs, rows, pending)) {
             U[s] = coord[s] * toCycles;  // U is written over coord
             st[s] = kDone;
             rows[s / w].push_back(s), ++pending;
