@@ -2,6 +2,7 @@
 // so that -O3 vectorises them; every kernel is also compiled for AVX2 + FMA and picked at load
 // time (util/simd_dispatch.h), which keeps the baseline build portable.
 #include "core/codec/phase_kernels.h"
+#include "core/codec/avx2_math.h"
 
 #include <algorithm>
 #include <cmath>
@@ -182,10 +183,108 @@ SL_SIMD_INLINE void phaseGroupRowBody(const uchar* const* rows, const StepWeight
             for (int i = 0; i < m; ++i) maxIO[i0 + i] = std::max(maxIO[i0 + i], mx[i]);
     }
 }
-SL_SIMD_DISPATCH(void, phaseGroupRow,
-                 (const uchar* const* rows, const StepWeights& w, int n, float* phase, float* amp,
-                  float* mean, uchar* maxInOut),
-                 (rows, w, n, phase, amp, mean, maxInOut))
+
+#if defined(SL_HAVE_AVX2_KERNELS)
+// The AVX2 build of phaseGroupRow is written with intrinsics, 8 pixels per step: the
+// auto-vectorised loop works on 16 pixels at once and spills, and its atan2 is the compare-and-
+// blend form (avx2::atan2p8 is ~30 % cheaper). Groups of six or more frames sum into two
+// accumulators to halve the FMA chain. The maximum keeps its byte-wide loop.
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=fast")
+namespace {
+template <int N, bool kAmp, bool kMean>
+__attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const* rowsIn, const StepWeights& w,
+                                                              int n, float* __restrict phase,
+                                                              float* __restrict amp, float* __restrict mean) {
+    constexpr int kAcc = N >= 6 ? 2 : 1;
+    const uchar* r[N];
+    __m256 cw[N], sw[N], aw[N];
+    for (int k = 0; k < N; ++k) {
+        r[k] = rowsIn[k];
+        cw[k] = _mm256_set1_ps(w.c[k]);
+        sw[k] = _mm256_set1_ps(w.s[k]);
+        aw[k] = _mm256_set1_ps(w.a[k]);
+    }
+    const __m256 ampScale = _mm256_set1_ps(w.ampScale);
+    int i = 0;
+    for (; i + 8 <= n; i += 8) {
+        __m256 S[kAcc], C[kAcc], A[kAcc];
+#pragma GCC unroll 16
+        for (int k = 0; k < N; ++k) {
+            const __m256 v = avx2::load8(r[k] + i);
+            const int j = k % kAcc;
+            if (k < kAcc) {
+                S[j] = _mm256_mul_ps(sw[k], v);
+                C[j] = _mm256_mul_ps(cw[k], v);
+                if (kMean) A[j] = _mm256_mul_ps(aw[k], v);
+            } else {
+                S[j] = _mm256_fmadd_ps(sw[k], v, S[j]);
+                C[j] = _mm256_fmadd_ps(cw[k], v, C[j]);
+                if (kMean) A[j] = _mm256_fmadd_ps(aw[k], v, A[j]);
+            }
+        }
+        if (kAcc == 2) {
+            S[0] = _mm256_add_ps(S[0], S[1]);
+            C[0] = _mm256_add_ps(C[0], C[1]);
+            if (kMean) A[0] = _mm256_add_ps(A[0], A[1]);
+        }
+        _mm256_storeu_ps(phase + i, avx2::atan2p8(S[0], C[0]));
+        if (kAmp)
+            _mm256_storeu_ps(amp + i, _mm256_mul_ps(ampScale, _mm256_sqrt_ps(_mm256_fmadd_ps(
+                                                                S[0], S[0], _mm256_mul_ps(C[0], C[0])))));
+        if (kMean) _mm256_storeu_ps(mean + i, A[0]);
+    }
+    if (i < n) {
+        const uchar* tail[N];
+        for (int k = 0; k < N; ++k) tail[k] = r[k] + i;
+        phaseGroupFixed<N, kAmp, kMean, false>(tail, w, n - i, phase + i, amp + i, mean + i, nullptr);
+    }
+}
+
+template <int N>
+__attribute__((target("avx2,fma"))) void phaseGroupAvx2N(const uchar* const* rows, const StepWeights& w, int n,
+                                                          float* phase, float* amp, float* mean, uchar* maxIO) {
+    const int sel = (amp ? 1 : 0) | (mean ? 2 : 0);
+    switch (sel) {
+        case 0: phaseGroupAvx2Fixed<N, false, false>(rows, w, n, phase, amp, mean); break;
+        case 1: phaseGroupAvx2Fixed<N, true, false>(rows, w, n, phase, amp, mean); break;
+        case 2: phaseGroupAvx2Fixed<N, false, true>(rows, w, n, phase, amp, mean); break;
+        default: phaseGroupAvx2Fixed<N, true, true>(rows, w, n, phase, amp, mean); break;
+    }
+    if (maxIO) {
+        const uchar* __restrict r[N];
+        for (int k = 0; k < N; ++k) r[k] = rows[k];
+#pragma GCC ivdep
+        for (int i = 0; i < n; ++i) {
+            uchar m = maxIO[i];
+#pragma GCC unroll 16
+            for (int k = 0; k < N; ++k) m = r[k][i] > m ? r[k][i] : m;
+            maxIO[i] = m;
+        }
+    }
+}
+}  // namespace
+
+__attribute__((target("avx2,fma"))) static void phaseGroupRowAvx2(const uchar* const* rows, const StepWeights& w,
+                                                                  int n, float* phase, float* amp, float* mean,
+                                                                  uchar* maxIO) {
+    switch (w.size()) {
+        case 3: return phaseGroupAvx2N<3>(rows, w, n, phase, amp, mean, maxIO);
+        case 4: return phaseGroupAvx2N<4>(rows, w, n, phase, amp, mean, maxIO);
+        case 5: return phaseGroupAvx2N<5>(rows, w, n, phase, amp, mean, maxIO);
+        case 6: return phaseGroupAvx2N<6>(rows, w, n, phase, amp, mean, maxIO);
+        case 8: return phaseGroupAvx2N<8>(rows, w, n, phase, amp, mean, maxIO);
+        case 9: return phaseGroupAvx2N<9>(rows, w, n, phase, amp, mean, maxIO);
+        case 12: return phaseGroupAvx2N<12>(rows, w, n, phase, amp, mean, maxIO);
+        default: return phaseGroupRowBody(rows, w, n, phase, amp, mean, maxIO);
+    }
+}
+#pragma GCC pop_options
+#endif
+SL_SIMD_DISPATCH_HAND_AVX2(void, phaseGroupRow,
+                           (const uchar* const* rows, const StepWeights& w, int n, float* phase, float* amp,
+                            float* mean, uchar* maxInOut),
+                           (rows, w, n, phase, amp, mean, maxInOut))
 
 template <bool kUnwrap>
 SL_SIMD_INLINE void unwrapFinishRowT(const float* __restrict phase, const float* __restrict coarse,

@@ -4,10 +4,7 @@
 #include <cmath>
 #include <vector>
 
-#if defined(__x86_64__)
-#include <immintrin.h>
-#endif
-
+#include "core/codec/avx2_math.h"
 #include "core/codec/axis_codec.h"
 #include "core/codec/phase_kernels.h"
 #include "core/error.h"
@@ -108,42 +105,14 @@ inline __attribute__((always_inline)) void modulatedPass2Body(SL_MOD_PASS2_ARGS)
 // (simd::activeLevel, so tests can force the baseline build).
 // Pass 1 is written with AVX2 intrinsics: its five square roots and two divisions per pixel
 // limit an auto-vectorised loop, so they use the hardware approximations refined by one Newton
-// step (relative error ~1e-7, far below the frames' noise).
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// step (relative error ~1e-7, far below the frames' noise); the shared helpers are in
+// avx2_math.h.
+#if defined(SL_HAVE_AVX2_KERNELS)
 #pragma GCC push_options
 #pragma GCC optimize("fp-contract=fast")
-__attribute__((target("avx2,fma"), always_inline)) inline __m256 load8(const uchar* p) {
-    return _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
-}
-// √x for x ≥ 0 (0 for x = 0).
-__attribute__((target("avx2,fma"), always_inline)) inline __m256 sqrt8(__m256 x) {
-    const __m256 nz = _mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_GT_OQ);
-    __m256 r = _mm256_and_ps(_mm256_rsqrt_ps(x), nz);
-    const __m256 xr = _mm256_mul_ps(x, r);
-    // r' = r·(1.5 − 0.5·x·r²); √x = x·r'
-    return _mm256_mul_ps(xr, _mm256_fnmadd_ps(_mm256_mul_ps(_mm256_set1_ps(0.5f), xr), r, _mm256_set1_ps(1.5f)));
-}
-// atan2(y, x) in [0, 2π), the polynomial of kernels::atan2p.
-__attribute__((target("avx2,fma"), always_inline)) inline __m256 atan2p8(__m256 y, __m256 x) {
-    const __m256 sign = _mm256_set1_ps(-0.0f);
-    const __m256 ax = _mm256_andnot_ps(sign, x), ay = _mm256_andnot_ps(sign, y);
-    const __m256 mx = _mm256_max_ps(ax, ay), mn = _mm256_min_ps(ax, ay);
-    const __m256 d = _mm256_add_ps(mx, _mm256_set1_ps(1e-30f));
-    __m256 rc = _mm256_rcp_ps(d);
-    rc = _mm256_mul_ps(rc, _mm256_fnmadd_ps(d, rc, _mm256_set1_ps(2.0f)));
-    const __m256 t = _mm256_mul_ps(mn, rc);
-    const __m256 s = _mm256_mul_ps(t, t);
-    __m256 p = _mm256_fmadd_ps(_mm256_set1_ps(-0.0117212f), s, _mm256_set1_ps(0.05265332f));
-    p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(-0.11643287f));
-    p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(0.19354346f));
-    p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(-0.33262347f));
-    __m256 r = _mm256_fmadd_ps(_mm256_mul_ps(p, s), t, _mm256_mul_ps(_mm256_set1_ps(0.99997726f), t));
-    r = _mm256_blendv_ps(r, _mm256_sub_ps(_mm256_set1_ps(1.57079632679f), r), _mm256_cmp_ps(ay, ax, _CMP_GT_OQ));
-    r = _mm256_blendv_ps(r, _mm256_sub_ps(_mm256_set1_ps(kernels::kPi), r), _mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_LT_OQ));
-    r = _mm256_blendv_ps(r, _mm256_sub_ps(_mm256_set1_ps(kernels::kTwoPi), r), _mm256_cmp_ps(y, _mm256_setzero_ps(), _CMP_LT_OQ));
-    const __m256 twoPi = _mm256_set1_ps(kernels::kTwoPi);
-    return _mm256_blendv_ps(r, _mm256_sub_ps(r, twoPi), _mm256_cmp_ps(r, twoPi, _CMP_GE_OQ));
-}
+using avx2::atan2p8;
+using avx2::load8;
+using avx2::sqrt8;
 __attribute__((target("avx2,fma"))) void modulatedPass1Avx2(SL_MOD_PASS1_ARGS) {
     const __m256 half = _mm256_set1_ps(0.5f), hs3 = _mm256_set1_ps(kHalfSqrt3);
     const __m256 twoThirds = _mm256_set1_ps(2.0f / 3.0f), third = _mm256_set1_ps(1.0f / 3.0f);
@@ -181,10 +150,7 @@ __attribute__((target("avx2,fma"))) void modulatedPass1Avx2(SL_MOD_PASS1_ARGS) {
         const __m128i all = _mm_set1_epi8(static_cast<char>(0xff));
         _mm_storel_epi64(reinterpret_cast<__m128i*>(clip + i),
                          _mm_and_si128(_mm_cmpeq_epi8(mx, all), _mm_set1_epi8(1)));
-        // sat8(B): round half up, saturate (B ≥ 0).
-        const __m256i bi = _mm256_cvttps_epi32(_mm256_min_ps(_mm256_add_ps(B, half), _mm256_set1_ps(255.0f)));
-        const __m128i w16 = _mm_packus_epi32(_mm256_castsi256_si128(bi), _mm256_extracti128_si256(bi, 1));
-        _mm_storel_epi64(reinterpret_cast<__m128i*>(shade + i), _mm_packus_epi16(w16, w16));
+        avx2::storeSat8(shade + i, B);
     }
     if (i < n) modulatedPass1Body(g, cue, i, n, phase, amp, dmean, cphase, clip, shade);
 }

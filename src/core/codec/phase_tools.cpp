@@ -1,5 +1,7 @@
 #include "core/codec/phase_tools.h"
 
+#include "core/codec/avx2_math.h"
+
 #include <opencv2/core/utility.hpp>
 
 namespace sl::pstools {
@@ -50,7 +52,55 @@ SL_SIMD_INLINE void phaseCue3RowBody(const uchar* __restrict f0, const uchar* __
     }
 }
 
-SL_SIMD_DISPATCH(void, phaseCue3Row,
+#if defined(SL_HAVE_AVX2_KERNELS)
+// Hand-written AVX2 builds of the two row kernels (see avx2_math.h), same arithmetic; the
+// tail takes the scalar body.
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=fast")
+__attribute__((target("avx2,fma"))) void phaseCue3RowAvx2(const uchar* f0, const uchar* f1, const uchar* f2,
+                                                          const uchar* c0, const uchar* c1, const uchar* c2, int n,
+                                                          float periods, float scale, float minShading,
+                                                          float maxResidual, float* coord, uchar* mask,
+                                                          uchar* shading) {
+    const __m256 two = _mm256_set1_ps(2.f), sq3 = _mm256_set1_ps(kSqrt3), twoPi = _mm256_set1_ps(kTwoPi);
+    const __m256 P = _mm256_set1_ps(periods), invTwoPi = _mm256_set1_ps(1.f / kTwoPi);
+    const __m256 sc = _mm256_set1_ps(scale), minS = _mm256_set1_ps(minShading);
+    const __m256 maxR = _mm256_set1_ps(maxResidual), edge = _mm256_set1_ps(scale * kTwoPi * periods - 0.5f);
+    const __m256 half = _mm256_set1_ps(0.5f), absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    int x = 0;
+    for (; x + 8 <= n; x += 8) {
+        const __m256 i0 = avx2::load8(f0 + x), i1 = avx2::load8(f1 + x), i2 = avx2::load8(f2 + x);
+        const __m256 a = _mm256_sub_ps(_mm256_fmsub_ps(two, i0, i1), i2);
+        const __m256 b = _mm256_mul_ps(sq3, _mm256_sub_ps(i1, i2));
+        const __m256 phiF = avx2::atan2p8(b, a);
+        const __m256 mag = _mm256_sqrt_ps(_mm256_fmadd_ps(a, a, _mm256_mul_ps(b, b)));
+        const __m256 j0 = avx2::load8(c0 + x), j1 = avx2::load8(c1 + x), j2 = avx2::load8(c2 + x);
+        const __m256 phiC = avx2::atan2p8<true>(_mm256_mul_ps(sq3, _mm256_sub_ps(j1, j2)),
+                                                _mm256_sub_ps(_mm256_fmsub_ps(two, j0, j1), j2));
+        const __m256 est = _mm256_mul_ps(_mm256_fmsub_ps(P, phiC, phiF), invTwoPi);
+        // round(est) by truncation of a positive argument, as the scalar body
+        const __m256 pRound = _mm256_sub_ps(
+            _mm256_cvtepi32_ps(_mm256_cvttps_epi32(_mm256_add_ps(_mm256_add_ps(est, half), P))), P);
+        const __m256 residual = _mm256_and_ps(absMask, _mm256_mul_ps(_mm256_sub_ps(est, pRound), twoPi));
+        const __m256 wrap = _mm256_cmp_ps(pRound, P, _CMP_GE_OQ);
+        const __m256 pIdx = _mm256_sub_ps(pRound, _mm256_and_ps(wrap, P));
+        const __m256 c = _mm256_mul_ps(_mm256_fmadd_ps(twoPi, pIdx, phiF), sc);
+        _mm256_storeu_ps(coord + x, c);
+        __m256 ok = _mm256_and_ps(_mm256_cmp_ps(mag, minS, _CMP_GT_OQ), _mm256_cmp_ps(residual, maxR, _CMP_LT_OQ));
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps(pIdx, _mm256_setzero_ps(), _CMP_GE_OQ));
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps(c, edge, _CMP_LT_OQ));
+        avx2::storeMask8(mask + x, ok);
+        avx2::storeSat8(shading + x, mag);
+    }
+    if (x < n)
+        phaseCue3RowBody(f0 + x, f1 + x, f2 + x, c0 + x, c1 + x, c2 + x, n - x, periods, scale, minShading,
+                         maxResidual, coord + x, mask + x, shading + x);
+}
+
+#pragma GCC pop_options
+#endif
+
+SL_SIMD_DISPATCH_HAND_AVX2(void, phaseCue3Row,
                  (const uchar* f0, const uchar* f1, const uchar* f2, const uchar* c0, const uchar* c1,
                   const uchar* c2, int n, float periods, float scale, float minShading, float maxResidual,
                   float* coord, uchar* mask, uchar* shading),
@@ -70,7 +120,31 @@ SL_SIMD_INLINE void phase3RowBody(const uchar* __restrict f0, const uchar* __res
         shading[x] = static_cast<uchar>(mag > 255.f ? 255.f : mag + 0.5f);
     }
 }
-SL_SIMD_DISPATCH(void, phase3Row, (const uchar* f0, const uchar* f1, const uchar* f2, int n, float scale, float minShading, float* coord, uchar* mask, uchar* shading), (f0, f1, f2, n, scale, minShading, coord, mask, shading))
+#if defined(SL_HAVE_AVX2_KERNELS)
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=fast")
+__attribute__((target("avx2,fma"))) void phase3RowAvx2(const uchar* f0, const uchar* f1, const uchar* f2, int n,
+                                                       float scale, float minShading, float* coord, uchar* mask,
+                                                       uchar* shading) {
+    const __m256 two = _mm256_set1_ps(2.f), sq3 = _mm256_set1_ps(kSqrt3);
+    const __m256 sc = _mm256_set1_ps(scale), minS = _mm256_set1_ps(minShading);
+    const __m256 edge = _mm256_set1_ps(scale * kTwoPi - 0.5f);
+    int x = 0;
+    for (; x + 8 <= n; x += 8) {
+        const __m256 i0 = avx2::load8(f0 + x), i1 = avx2::load8(f1 + x), i2 = avx2::load8(f2 + x);
+        const __m256 a = _mm256_sub_ps(_mm256_fmsub_ps(two, i0, i1), i2);
+        const __m256 b = _mm256_mul_ps(sq3, _mm256_sub_ps(i1, i2));
+        const __m256 mag = _mm256_sqrt_ps(_mm256_fmadd_ps(a, a, _mm256_mul_ps(b, b)));
+        const __m256 c = _mm256_mul_ps(avx2::atan2p8(b, a), sc);
+        _mm256_storeu_ps(coord + x, c);
+        avx2::storeMask8(mask + x, _mm256_and_ps(_mm256_cmp_ps(mag, minS, _CMP_GT_OQ), _mm256_cmp_ps(c, edge, _CMP_LT_OQ)));
+        avx2::storeSat8(shading + x, mag);
+    }
+    if (x < n) phase3RowBody(f0 + x, f1 + x, f2 + x, n - x, scale, minShading, coord + x, mask + x, shading + x);
+}
+#pragma GCC pop_options
+#endif
+SL_SIMD_DISPATCH_HAND_AVX2(void, phase3Row, (const uchar* f0, const uchar* f1, const uchar* f2, int n, float scale, float minShading, float* coord, uchar* mask, uchar* shading), (f0, f1, f2, n, scale, minShading, coord, mask, shading))
 
 // Shading is always computed (it keeps the kernels branch-free); a scratch image receives it
 // when the caller does not want it.

@@ -54,9 +54,23 @@ inline int activeLevel() { return detail::gLevel.load(std::memory_order_relaxed)
         return level >= 2 ? name##_avx512 args : level == 1 ? name##_avx2 args : name##_base args; \
     }
 
+// The same, except that the AVX2 level calls a hand-written `name##Avx2` (a target("avx2,fma")
+// function with the same parameters, defined before the macro; see codec/avx2_math.h).
+#define SL_SIMD_DISPATCH_HAND_AVX2(ret, name, params, args)                                    \
+    _Pragma("GCC push_options") _Pragma("GCC optimize(\"fp-contract=fast\")")                \
+    __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma,prefer-vector-width=512"))) \
+        static ret name##_avx512 params { return name##Body args; }                          \
+    _Pragma("GCC pop_options") static ret name##_base params { return name##Body args; }     \
+    ret name params {                                                                        \
+        const int level = ::sl::simd::activeLevel();                                         \
+        return level >= 2 ? name##_avx512 args : level == 1 ? name##Avx2 args : name##_base args; \
+    }
+
 #else
 
 #define SL_SIMD_DISPATCH(ret, name, params, args) \
+    ret name params { return name##Body args; }
+#define SL_SIMD_DISPATCH_HAND_AVX2(ret, name, params, args) \
     ret name params { return name##Body args; }
 
 #endif

@@ -1,0 +1,90 @@
+// AVX2 + FMA helpers for the hand-written row kernels (8 pixels per step). Each is compiled
+// for that target only and always inlined, so it may only be called from a function that is
+// itself target("avx2,fma") and is reached through a run-time check (simd::activeLevel() >= 1).
+#pragma once
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define SL_HAVE_AVX2_KERNELS 1
+
+#include <immintrin.h>
+
+#include <cstdint>
+
+#include "core/codec/phase_kernels.h"
+
+#define SL_AVX2_INLINE __attribute__((target("avx2,fma"), always_inline)) inline
+
+namespace sl::avx2 {
+
+// Eight unsigned bytes as floats.
+SL_AVX2_INLINE __m256 load8(const uint8_t* p) {
+    return _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
+}
+
+// √x for x ≥ 0 (0 for x = 0): the hardware estimate refined by one Newton step (relative error
+// ~1e-7).
+SL_AVX2_INLINE __m256 sqrt8(__m256 x) {
+    const __m256 nz = _mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_GT_OQ);
+    __m256 r = _mm256_and_ps(_mm256_rsqrt_ps(x), nz);
+    const __m256 xr = _mm256_mul_ps(x, r);
+    // r' = r·(1.5 − 0.5·x·r²); √x = x·r'
+    return _mm256_mul_ps(xr, _mm256_fnmadd_ps(_mm256_mul_ps(_mm256_set1_ps(0.5f), xr), r, _mm256_set1_ps(1.5f)));
+}
+
+// atan2(y, x) in [0, 2π): the polynomial of kernels::atan2p (same accuracy), with the octant
+// arithmetic done on sign bits instead of compare-and-blend chains. It evaluates
+// π + atan2(−y, −x): with r0 = atan(min/max) ∈ [0, π/4], atan2(−y, −x) = ±(off ± r0), where the
+// inner sign and offset depend only on the octant, and a sign flip distributes over the sum, so
+// the result is (r0 ^ sign) + offset with both computed beside the polynomial. The blend
+// version costs about 21 cycles per 8 pixels on Zen 2, this one 15. The value 2π (y = −0 with
+// x > 0, or round-off next to it) is returned as the largest float below 2π.
+// kCoarse: the polynomial of pstools::atan2pCoarse instead (error < 5e-3 rad).
+template <bool kCoarse = false>
+SL_AVX2_INLINE __m256 atan2p8(__m256 y, __m256 x) {
+    const __m256 sgn = _mm256_set1_ps(-0.0f);
+    const __m256 ax = _mm256_andnot_ps(sgn, x), ay = _mm256_andnot_ps(sgn, y);
+    const __m256 mx = _mm256_max_ps(_mm256_max_ps(ax, ay), _mm256_set1_ps(1e-30f));
+    const __m256 t = _mm256_div_ps(_mm256_min_ps(ax, ay), mx);
+    __m256 r0;
+    if (kCoarse) {
+        // t·(π/4 + 0.2733·(1 − t))
+        r0 = _mm256_mul_ps(t, _mm256_fnmadd_ps(_mm256_set1_ps(0.2733f), t, _mm256_set1_ps(0.78539816f + 0.2733f)));
+    } else {
+        const __m256 s = _mm256_mul_ps(t, t);
+        __m256 p = _mm256_fmadd_ps(_mm256_set1_ps(-0.0117212f), s, _mm256_set1_ps(0.05265332f));
+        p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(-0.11643287f));
+        p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(0.19354346f));
+        p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(-0.33262347f));
+        p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(0.99997726f));
+        r0 = _mm256_mul_ps(p, t);
+    }
+    // Octant of (−y, −x): |y| > |x| gives π/2 − r0; −x < 0 (x > 0) gives π − (that); the sign
+    // of −y is applied last; then + π.
+    const __m256 swap = _mm256_cmp_ps(ay, ax, _CMP_GT_OQ);
+    const __m256 xpos = _mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_GT_OQ);
+    const __m256 sx = _mm256_and_ps(xpos, sgn), sy = _mm256_andnot_ps(y, sgn);
+    const __m256 flip = _mm256_xor_ps(_mm256_xor_ps(_mm256_and_ps(swap, sgn), sx), sy);
+    __m256 off = _mm256_xor_ps(_mm256_and_ps(swap, _mm256_set1_ps(1.57079632679f)), sx);
+    off = _mm256_add_ps(off, _mm256_and_ps(xpos, _mm256_set1_ps(kernels::kPi)));
+    off = _mm256_add_ps(_mm256_xor_ps(off, sy), _mm256_set1_ps(kernels::kPi));
+    const __m256 r = _mm256_add_ps(_mm256_xor_ps(r0, flip), off);
+    return _mm256_min_ps(r, _mm256_set1_ps(6.28318501f));  // largest float below 2π
+}
+
+// Eight bytes: 255 where the float compare mask is set, else 0.
+SL_AVX2_INLINE void storeMask8(uint8_t* p, __m256 m) {
+    const __m256i i = _mm256_castps_si256(m);
+    const __m128i w = _mm_packs_epi32(_mm256_castsi256_si128(i), _mm256_extracti128_si256(i, 1));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(p), _mm_packs_epi16(w, w));
+}
+
+// Eight bytes sat8(v) = trunc(min(v + ½, 255)) for v ≥ 0.
+SL_AVX2_INLINE void storeSat8(uint8_t* p, __m256 v) {
+    const __m256i i = _mm256_cvttps_epi32(_mm256_min_ps(_mm256_add_ps(v, _mm256_set1_ps(0.5f)), _mm256_set1_ps(255.0f)));
+    const __m128i w = _mm_packus_epi32(_mm256_castsi256_si128(i), _mm256_extracti128_si256(i, 1));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(p), _mm_packus_epi16(w, w));
+}
+
+}  // namespace sl::avx2
+
+#endif
