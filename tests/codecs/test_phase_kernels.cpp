@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include "core/codec/avx2_math.h"
 #include "core/codec/phase_kernels.h"
+#include "core/util/simd_dispatch.h"
 
 namespace sl::kernels {
 namespace {
@@ -25,6 +27,55 @@ TEST(PhaseKernels, Atan2pMatchesStdAtan2OverTheCircle) {
     EXPECT_LT(worst, 2e-5);  // the polynomial's documented accuracy (plus float rounding)
     std::printf("[ kernels ] atan2p max error %.2e rad\n", worst);
 }
+
+#if defined(SL_HAVE_AVX2_KERNELS)
+// Worst error of avx2::atan2p8 against std::atan2 over the circle at several radii and on the
+// axes; `outside` counts results outside [0, 2π).
+template <bool kCoarse>
+__attribute__((target("avx2,fma"))) double worstAvx2Atan2(int& outside) {
+    std::vector<float> ys, xs;
+    for (int i = 0; i < 200000; ++i) {
+        const double a = 2 * CV_PI * i / 200000.0;
+        for (double r : {1e-3, 1.0, 300.0}) {
+            ys.push_back(static_cast<float>(r * std::sin(a)));
+            xs.push_back(static_cast<float>(r * std::cos(a)));
+        }
+    }
+    for (float v : {1.f, -1.f, 0.f, -0.f}) {  // axes and signed zeros
+        ys.push_back(v), xs.push_back(0.f);
+        ys.push_back(0.f), xs.push_back(v);
+        ys.push_back(-0.f), xs.push_back(v);
+    }
+    while (ys.size() % 8) ys.push_back(1.f), xs.push_back(1.f);
+    double worst = 0;
+    outside = 0;
+    for (size_t i = 0; i < ys.size(); i += 8) {
+        float out[8];
+        _mm256_storeu_ps(out, avx2::atan2p8<kCoarse>(_mm256_loadu_ps(&ys[i]), _mm256_loadu_ps(&xs[i])));
+        for (int j = 0; j < 8; ++j) {
+            outside += !(out[j] >= 0.f && out[j] < kTwoPi);
+            if (ys[i + j] == 0.f && xs[i + j] == 0.f) continue;  // undefined; only the range counts
+            double ref = std::atan2(double(ys[i + j]), double(xs[i + j]));
+            if (ref < 0) ref += 2 * CV_PI;
+            double d = std::abs(out[j] - ref);
+            worst = std::max(worst, std::min(d, 2 * CV_PI - d));
+        }
+    }
+    return worst;
+}
+
+TEST(PhaseKernels, Avx2Atan2MatchesStdAtan2OverTheCircle) {
+    if (simd::cpuLevel() < simd::Level::Avx2) GTEST_SKIP() << "this CPU has no AVX2";
+    int outside = 0;
+    const double fine = worstAvx2Atan2<false>(outside);
+    EXPECT_LT(fine, 2e-5);  // as the scalar atan2p
+    EXPECT_EQ(outside, 0);
+    const double coarse = worstAvx2Atan2<true>(outside);
+    EXPECT_LT(coarse, 5e-3);  // as pstools::atan2pCoarse
+    EXPECT_EQ(outside, 0);
+    std::printf("[ kernels ] avx2 atan2p8 max error %.2e rad, coarse %.2e rad\n", fine, coarse);
+}
+#endif
 
 TEST(PhaseKernels, StepWeightsRecoverPhaseAmplitudeAndMeanForAnyShifts) {
     for (const auto& deltas : {std::vector<double>{0, 2 * CV_PI / 3, 4 * CV_PI / 3},
