@@ -123,10 +123,15 @@ TEST(SimdLevels, EveryCodecDecodesTheSameAtEveryLevel) {
 
 // The triangulator's row kernels (including the AVX-512 path that streams the points): the same
 // cloud at every level. Odd width, so rows start at every alignment and loops have tails.
-TEST(SimdLevels, TriangulationIsTheSameAtEveryLevel) {
+// Without camera distortion the AVX2 kernel interpolates its rays between knots; with strong
+// distortion it must fall back to the exact rays. Both must match the baseline build.
+class SimdTriangulation : public ::testing::TestWithParam<double> {};
+
+TEST_P(SimdTriangulation, TriangulationIsTheSameAtEveryLevel) {
     if (levels().size() < 2) GTEST_SKIP() << "this CPU runs the baseline build only";
     LevelGuard g;
     CalibrationData cal;
+    cal.kc = {GetParam(), 0.4 * GetParam() * GetParam(), 0, 0, 0};
     cal.Kc = {1000, 0, 500, 0, 1000, 40, 0, 0, 1};
     cal.Kp = {1200, 0, 456, 0, 1200, 285, 0, 0, 1};
     cal.Rp = cv::Matx33d::eye();
@@ -168,6 +173,7 @@ TEST(SimdLevels, TriangulationIsTheSameAtEveryLevel) {
         EXPECT_LT(worst, 1e-3) << simd::levelName(level) << ": points differ by " << worst << " mm";
     }
 }
+INSTANTIATE_TEST_SUITE_P(CameraDistortion, SimdTriangulation, ::testing::Values(0.0, -0.35));
 
 }  // namespace
 }  // namespace sl::test

@@ -64,6 +64,23 @@ SL_SIMD_INLINE void planeRowBody(const float* __restrict rays, const float* __re
 SL_SIMD_DISPATCH(void, planeRow, (const float* rays, const float* coord, const uchar* mask, int n, PlaneCoeffs k, float zmin, float zmax, float* out), (rays, coord, mask, n, k, zmin, zmax, out))
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+// Eight points (X, Y, Z) interleaved by in-lane shuffles and written with non-temporal stores
+// to a 32-byte aligned `o`.
+__attribute__((target("avx2,fma"), always_inline)) inline void storeInterleaved256(__m256 X, __m256 Y, __m256 Z,
+                                                                                   float* o) {
+    // x0 x2 y0 y2 | x4 x6 y4 y6,  y1 y3 z1 z3 | y5 y7 z5 z7,  z0 z2 x1 x3 | z4 z6 x5 x7
+    const __m256 xy = _mm256_shuffle_ps(X, Y, _MM_SHUFFLE(2, 0, 2, 0));
+    const __m256 yz = _mm256_shuffle_ps(Y, Z, _MM_SHUFFLE(3, 1, 3, 1));
+    const __m256 zx = _mm256_shuffle_ps(Z, X, _MM_SHUFFLE(3, 1, 2, 0));
+    // x0 y0 z0 x1 | x4 y4 z4 x5,  y1 z1 x2 y2 | y5 z5 x6 y6,  z2 x3 y3 z3 | z6 x7 y7 z7
+    const __m256 p03 = _mm256_shuffle_ps(xy, zx, _MM_SHUFFLE(2, 0, 2, 0));
+    const __m256 p14 = _mm256_shuffle_ps(yz, xy, _MM_SHUFFLE(3, 1, 2, 0));
+    const __m256 p25 = _mm256_shuffle_ps(zx, yz, _MM_SHUFFLE(3, 1, 3, 1));
+    _mm256_stream_ps(o, _mm256_permute2f128_ps(p03, p14, 0x20));
+    _mm256_stream_ps(o + 8, _mm256_permute2f128_ps(p25, p03, 0x30));
+    _mm256_stream_ps(o + 16, _mm256_permute2f128_ps(p14, p25, 0x31));
+}
+
 // planeRow for AVX2 + FMA with the points written by non-temporal stores (see the AVX-512
 // kernel below): 8 pixels per step, interleaved into three x, y, z vectors by in-lane shuffles.
 __attribute__((target("avx2,fma"))) void planeRowStreaming256(const float* rays, const float* coord,
@@ -95,21 +112,69 @@ __attribute__((target("avx2,fma"))) void planeRowStreaming256(const float* rays,
         const __m256 X = _mm256_blendv_ps(nan, _mm256_mul_ps(z, dx), ok);
         const __m256 Y = _mm256_blendv_ps(nan, _mm256_mul_ps(z, dy), ok);
         const __m256 Z = _mm256_blendv_ps(nan, z, ok);
-        // x0 x2 y0 y2 | x4 x6 y4 y6,  y1 y3 z1 z3 | y5 y7 z5 z7,  z0 z2 x1 x3 | z4 z6 x5 x7
-        const __m256 xy = _mm256_shuffle_ps(X, Y, _MM_SHUFFLE(2, 0, 2, 0));
-        const __m256 yz = _mm256_shuffle_ps(Y, Z, _MM_SHUFFLE(3, 1, 3, 1));
-        const __m256 zx = _mm256_shuffle_ps(Z, X, _MM_SHUFFLE(3, 1, 2, 0));
-        // x0 y0 z0 x1 | x4 y4 z4 x5,  y1 z1 x2 y2 | y5 z5 x6 y6,  z2 x3 y3 z3 | z6 x7 y7 z7
-        const __m256 p03 = _mm256_shuffle_ps(xy, zx, _MM_SHUFFLE(2, 0, 2, 0));
-        const __m256 p14 = _mm256_shuffle_ps(yz, xy, _MM_SHUFFLE(3, 1, 2, 0));
-        const __m256 p25 = _mm256_shuffle_ps(zx, yz, _MM_SHUFFLE(3, 1, 3, 1));
-        float* o = out + 3 * x;
-        _mm256_stream_ps(o, _mm256_permute2f128_ps(p03, p14, 0x20));
-        _mm256_stream_ps(o + 8, _mm256_permute2f128_ps(p25, p03, 0x30));
-        _mm256_stream_ps(o + 16, _mm256_permute2f128_ps(p14, p25, 0x31));
+        storeInterleaved256(X, Y, Z, out + 3 * x);
     }
     _mm_sfence();  // the points are read by other threads once the row loop has joined
     planeRowBody(rays + 2 * x, coord + x, mask + x, n - x, k, zmin, zmax, out + 3 * x);
+}
+
+// Rays from knots: the AVX2 kernel's rays are interpolated linearly along the row between
+// exact rays every kRayKnotStep pixels (knot j at x = j·step), which cuts the ray traffic, a
+// third of what triangulation reads, by that factor. The Triangulator uses it only where the
+// interpolation error of the calibration's undistortion is below kRayKnotTolerance at every
+// pixel (always for a distortion-free camera, checked once at construction).
+constexpr int kRayKnotStep = 8;
+// Normalised units, i.e. 0.5 µm across the ray at 500 mm: far below any decoder's noise. The
+// bundled real calibration interpolates to 2.7e-7 at this step.
+constexpr double kRayKnotTolerance = 1e-6;
+
+__attribute__((target("avx2,fma"))) void raysFromKnots256(const float* knots, int n, float* dx, float* dy) {
+    static_assert(kRayKnotStep == 8, "one AVX2 vector per knot interval");
+    const __m256 ramp = _mm256_setr_ps(0.f, 0.125f, 0.25f, 0.375f, 0.5f, 0.625f, 0.75f, 0.875f);
+    for (int j = 0, x = 0; x < n; ++j, x += 8) {
+        const __m256 x0 = _mm256_set1_ps(knots[2 * j]), y0 = _mm256_set1_ps(knots[2 * j + 1]);
+        const __m256 x1 = _mm256_set1_ps(knots[2 * j + 2]), y1 = _mm256_set1_ps(knots[2 * j + 3]);
+        _mm256_storeu_ps(dx + x, _mm256_fmadd_ps(ramp, _mm256_sub_ps(x1, x0), x0));
+        _mm256_storeu_ps(dy + x, _mm256_fmadd_ps(ramp, _mm256_sub_ps(y1, y0), y0));
+    }
+}
+
+// planeRowStreaming256 on separate dx / dy rows (padded to a multiple of 8).
+__attribute__((target("avx2,fma"))) void planeRowKnots256(const float* knots, const float* coord, const uchar* mask,
+                                                          int n, PlaneCoeffs k, float zmin, float zmax, float* out,
+                                                          float* dxs, float* dys) {
+    raysFromKnots256(knots, n, dxs, dys);
+    int x = 0;
+    while (x < n && (reinterpret_cast<uintptr_t>(out + 3 * x) & 31u) != 0) {
+        const float r[2] = {dxs[x], dys[x]};
+        planeRowBody(r, coord + x, mask + x, 1, k, zmin, zmax, out + 3 * x);
+        ++x;
+    }
+    const __m256 a0 = _mm256_set1_ps(k.a0), a1 = _mm256_set1_ps(k.a1), a2 = _mm256_set1_ps(k.a2),
+                 a3 = _mm256_set1_ps(k.a3), b0 = _mm256_set1_ps(k.b0), b1 = _mm256_set1_ps(k.b1),
+                 b2 = _mm256_set1_ps(k.b2), b3 = _mm256_set1_ps(k.b3), lo = _mm256_set1_ps(zmin),
+                 hi = _mm256_set1_ps(zmax), nan = _mm256_set1_ps(kNaN);
+    for (; x + 8 <= n; x += 8) {
+        const __m256 dx = _mm256_loadu_ps(dxs + x), dy = _mm256_loadu_ps(dys + x);
+        const __m256 c = _mm256_loadu_ps(coord + x);
+        const __m256 den = _mm256_fmadd_ps(c, _mm256_fmadd_ps(b0, dx, _mm256_fmadd_ps(b1, dy, b2)),
+                                           _mm256_fmadd_ps(a0, dx, _mm256_fmadd_ps(a1, dy, a2)));
+        const __m256 z = _mm256_div_ps(_mm256_fnmsub_ps(c, b3, a3), den);  // −(a3 + c·b3) / den
+        const __m128i m8 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(mask + x));
+        const __m256 set = _mm256_castsi256_ps(
+            _mm256_cmpgt_epi32(_mm256_cvtepu8_epi32(m8), _mm256_setzero_si256()));
+        const __m256 ok = _mm256_and_ps(set, _mm256_and_ps(_mm256_cmp_ps(z, lo, _CMP_GT_OQ),
+                                                           _mm256_cmp_ps(z, hi, _CMP_LT_OQ)));
+        const __m256 X = _mm256_blendv_ps(nan, _mm256_mul_ps(z, dx), ok);
+        const __m256 Y = _mm256_blendv_ps(nan, _mm256_mul_ps(z, dy), ok);
+        const __m256 Z = _mm256_blendv_ps(nan, z, ok);
+        storeInterleaved256(X, Y, Z, out + 3 * x);
+    }
+    _mm_sfence();  // the points are read by other threads once the row loop has joined
+    for (; x < n; ++x) {
+        const float r[2] = {dxs[x], dys[x]};
+        planeRowBody(r, coord + x, mask + x, 1, k, zmin, zmax, out + 3 * x);
+    }
 }
 
 // planeRow for AVX-512 with the points written by non-temporal stores: a frame's cloud is tens
@@ -182,10 +247,24 @@ void planeRowStreaming(const float* rays, const float* coord, const uchar* mask,
     else
         planeRow(rays, coord, mask, n, k, zmin, zmax, out);
 }
+// The AVX2 level with rays from knots (see raysFromKnots256); false at other levels, where the
+// caller takes planeRowStreaming. dxs, dys: scratch of at least n rounded up to 8 floats.
+bool planeRowFromKnots(const float* knots, const float* coord, const uchar* mask, int n, PlaneCoeffs k, float zmin,
+                       float zmax, float* out, float* dxs, float* dys) {
+    if (simd::activeLevel() != static_cast<int>(simd::Level::Avx2)) return false;
+    planeRowKnots256(knots, coord, mask, n, k, zmin, zmax, out, dxs, dys);
+    return true;
+}
 #else
+constexpr int kRayKnotStep = 8;
+constexpr double kRayKnotTolerance = 1e-6;
 void planeRowStreaming(const float* rays, const float* coord, const uchar* mask, int n, PlaneCoeffs k, float zmin,
                        float zmax, float* out) {
     planeRow(rays, coord, mask, n, k, zmin, zmax, out);
+}
+bool planeRowFromKnots(const float*, const float*, const uchar*, int, PlaneCoeffs, float, float, float*, float*,
+                       float*) {
+    return false;
 }
 #endif
 
@@ -308,10 +387,40 @@ SL_SIMD_DISPATCH(void, refineUpRow,
 
 }  // namespace
 
+// The rays at every kRayKnotStep-th column of each row (see raysFromKnots256), or an empty
+// matrix when interpolating between them misses some exact ray by more than the tolerance.
+cv::Mat rayKnots(const cv::Mat& rays, const CalibrationData& cal) {
+    const int h = rays.rows, w = rays.cols, K = (w - 1) / kRayKnotStep + 2;
+    cv::Mat pixels(h * K, 1, CV_64FC2);
+    for (int y = 0; y < h; ++y)
+        for (int j = 0; j < K; ++j) pixels.at<cv::Vec2d>(y * K + j) = cv::Vec2d(j * kRayKnotStep, y);
+    cv::Mat undist, knots;
+    cv::undistortPoints(pixels, undist, cv::Mat(cal.Kc), cv::Mat(cal.kc), cv::noArray(), cv::noArray(),
+                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 1e-12));
+    undist.reshape(2, h).convertTo(knots, CV_32FC2);
+    double worst = 0;
+    for (int y = 0; y < h && worst <= kRayKnotTolerance; ++y) {
+        const cv::Vec2f* r = rays.ptr<cv::Vec2f>(y);
+        const cv::Vec2f* k = knots.ptr<cv::Vec2f>(y);
+        for (int x = 0; x < w; ++x) {
+            const int j = x / kRayKnotStep;
+            const float t = static_cast<float>(x % kRayKnotStep) / kRayKnotStep;
+            for (int c = 0; c < 2; ++c) {
+                const float v = std::fma(t, k[j + 1][c] - k[j][c], k[j][c]);
+                worst = std::max(worst, std::abs(double(v) - double(r[x][c])));
+            }
+        }
+    }
+    return worst <= kRayKnotTolerance ? knots : cv::Mat();
+}
+
 struct Triangulator::Impl {
     CalibrationData cal;
     TriangulatorOptions opt;
     cv::Mat rays;  // CV_32FC2: undistorted normalised (x, y) of every raw camera pixel
+    // CV_32FC2, h x K: the rays at x = j·kRayKnotStep (j < K, past the last column too); empty
+    // where linear interpolation between them would miss a ray by more than kRayKnotTolerance.
+    cv::Mat rayKnots;
     cv::Matx34d Pp;
     PlaneCoeffs planeU, planeV;
     bool projectorDistorted = false;
@@ -335,6 +444,9 @@ struct Triangulator::Impl {
 
     void correctRow(int y, const DecodedMaps& maps, float* out) const;
     // Compacted valid pixels of one row; allocated once per parallel chunk, reused per row.
+    struct KnotScratch {
+        std::vector<float> dx, dy;  // rays of one row from the knots
+    };
     struct RowScratch {
         std::vector<float> dx, dy, u, z;
         std::vector<int> idx;
@@ -364,6 +476,7 @@ Triangulator::Triangulator(const CalibrationData& calibration, const Triangulato
                         cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40,
                                          1e-12));
     undist.reshape(2, h).convertTo(m.rays, CV_32FC2);
+    m.rayKnots = rayKnots(m.rays, calibration);
 
     cv::Matx34d Rt;
     for (int r = 0; r < 3; ++r) {
@@ -502,6 +615,7 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
     const bool correct = m.opt.correctProjectorDistortion && m.projectorDistorted;
     cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& r) {
         Impl::RowScratch scratch;
+        Impl::KnotScratch knotRays;
         for (int y = r.start; y < r.end; ++y) {
             const float* rays = m.rays.ptr<float>(y);
             const uchar* mask = maps.mask.ptr<uchar>(y);
@@ -512,9 +626,20 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
                             // distorted pairs are checked after their correction
                             correct ? 1e30f : m.opt.maxEpipolarError, m.opt.minDepth,
                             m.opt.maxDepth, o);
-            else if (hasU && !correct)  // rows read back for the correction stay cached
-                planeRowStreaming(rays, maps.up.ptr<float>(y), mask, size.width, m.planeU, m.opt.minDepth,
-                                  m.opt.maxDepth, o);
+            else if (hasU && !correct) {  // rows read back for the correction stay cached
+                bool done = false;
+                if (!m.rayKnots.empty()) {
+                    const size_t padded = static_cast<size_t>(m.rayKnots.cols) * kRayKnotStep;
+                    knotRays.dx.resize(padded);
+                    knotRays.dy.resize(padded);
+                    done = planeRowFromKnots(m.rayKnots.ptr<float>(y), maps.up.ptr<float>(y), mask, size.width,
+                                             m.planeU, m.opt.minDepth, m.opt.maxDepth, o, knotRays.dx.data(),
+                                             knotRays.dy.data());
+                }
+                if (!done)
+                    planeRowStreaming(rays, maps.up.ptr<float>(y), mask, size.width, m.planeU, m.opt.minDepth,
+                                      m.opt.maxDepth, o);
+            }
             else if (hasU)
                 planeRow(rays, maps.up.ptr<float>(y), mask, size.width, m.planeU, m.opt.minDepth,
                          m.opt.maxDepth, o);
