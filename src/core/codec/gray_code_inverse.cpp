@@ -53,40 +53,38 @@ const float kNoEdge = std::numeric_limits<float>::quiet_NaN();
     X(1) X(2) X(3) X(4) X(5) X(6) X(7) X(8) X(9) X(10) X(11) X(12) X(13) X(14) X(15) X(16)
 constexpr int kMaxPlanes = 16;
 
-// Edge records of n neighbour pairs A[i] | B[i] in one pass: PA/NA and PB/NB are the planes'
-// pattern and inverse samples of A and B; A's position along the axis is base + step·i. The
-// plane that flips between the codes (exactly one at a unit step) is selected by or-ing every
-// plane's (pattern − inverse) under its flip bit, in 16-bit lanes with all planes in registers,
-// which vectorises where picking the plane per pixel would not. pos = A + t (the zero crossing,
-// ½ without one), val = lo + ½ for a unit step inside the mask and NaN otherwise (NaN fails every
+// Edge records of n neighbour pairs A[i] | B[i] in one pass: DA / DB are the planes' contrasts
+// |pattern − inverse| of A and B; A's position along the axis is base + step·i. Codes lo and
+// lo + 1 differ in exactly one Gray bit, the lowest set bit of lo + 1, so that plane is the one
+// that flips between A and B: its (pattern − inverse) changes sign there, and with contrasts a, b
+// on either side the zero crossing lies at A + a / (a + b) (½ when both are 0). The plane is
+// picked by or-ing every plane's contrast under a compare with its bit, in 16-bit lanes with all
+// planes in registers, which vectorises where indexing the plane per pixel would not.
+// pos = A + t, val = lo + ½ for a unit step inside the mask and NaN otherwise (NaN fails every
 // comparison of interpolate()), change = the codes differ or the pair leaves the mask.
 template <int B>
 SL_SIMD_INLINE void edgePairsFixed(const uint16_t* __restrict ca, const uint16_t* __restrict cb,
-                                   const uchar* __restrict ma, const uchar* __restrict mb, const uchar* const* PA,
-                                   const uchar* const* NA, const uchar* const* PB, const uchar* const* NB, int n,
-                                   float base, float step, float* __restrict pos, float* __restrict val,
-                                   uchar* __restrict change) {
-    const uchar *__restrict pa[B], *__restrict na[B], *__restrict pb[B], *__restrict nb[B];
-    for (int p = 0; p < B; ++p) pa[p] = PA[p], na[p] = NA[p], pb[p] = PB[p], nb[p] = NB[p];
+                                   const uchar* __restrict ma, const uchar* __restrict mb, const uchar* const* DA,
+                                   const uchar* const* DB, int n, float base, float step, float* __restrict pos,
+                                   float* __restrict val, uchar* __restrict change) {
+    const uchar *__restrict da[B], *__restrict db[B];
+    for (int p = 0; p < B; ++p) da[p] = DA[p], db[p] = DB[p];
+#pragma GCC ivdep
     for (int i = 0; i < n; ++i) {
         const uint16_t c0 = ca[i], c1 = cb[i];
         const uint16_t l = c0 < c1 ? c0 : c1, h = static_cast<uint16_t>(l + 1);
-        const uint16_t flip = static_cast<uint16_t>((l ^ (l >> 1)) ^ (h ^ (h >> 1)));
-        int16_t a = 0, b = 0;
+        const uint16_t bit = static_cast<uint16_t>(h & static_cast<uint16_t>(-h));  // plane B − 1 − log2(bit)
+        uint16_t a = 0, b = 0;
 #pragma GCC unroll 16
         for (int p = 0; p < B; ++p) {
-            const int16_t sel = static_cast<int16_t>(-static_cast<int16_t>((flip >> (B - 1 - p)) & 1));
-            const int16_t da = static_cast<int16_t>(static_cast<int16_t>(pa[p][i]) - static_cast<int16_t>(na[p][i]));
-            const int16_t db = static_cast<int16_t>(static_cast<int16_t>(pb[p][i]) - static_cast<int16_t>(nb[p][i]));
-            a = static_cast<int16_t>(a | (da & sel));
-            b = static_cast<int16_t>(b | (db & sel));
+            const uint16_t sel = bit == static_cast<uint16_t>(1u << (B - 1 - p)) ? 0xffff : 0;
+            a = static_cast<uint16_t>(a | (da[p][i] & sel));
+            b = static_cast<uint16_t>(b | (db[p][i] & sel));
         }
         const int d = static_cast<int>(c1) - static_cast<int>(c0);
         const bool both = (ma[i] != 0) & (mb[i] != 0);
-        const float f0 = static_cast<float>(a), f1 = static_cast<float>(b);
-        const bool cross = ((f0 > 0.f) != (f1 > 0.f)) & (f0 != f1);
-        const float den = cross ? f0 - f1 : 1.f;
-        pos[i] = base + step * static_cast<float>(i) + (cross ? f0 / den : 0.5f);
+        const float f0 = static_cast<float>(a), sum = static_cast<float>(a + b);
+        pos[i] = base + step * static_cast<float>(i) + (sum > 0.f ? f0 / (sum > 0.f ? sum : 1.f) : 0.5f);
         const bool isEdge = ((d == 1) | (d == -1)) & both;
         val[i] = isEdge ? static_cast<float>(l) + 0.5f : kNoEdge;
         change[i] = (d != 0) | !both;
@@ -94,22 +92,21 @@ SL_SIMD_INLINE void edgePairsFixed(const uint16_t* __restrict ca, const uint16_t
 }
 
 SL_SIMD_INLINE void edgePairsBody(const uint16_t* ca, const uint16_t* cb, const uchar* ma, const uchar* mb,
-                                  const uchar* const* PA, const uchar* const* NA, const uchar* const* PB,
-                                  const uchar* const* NB, int bits, int n, float base, float step, float* pos,
-                                  float* val, uchar* change) {
+                                  const uchar* const* DA, const uchar* const* DB, int bits, int n, float base,
+                                  float step, float* pos, float* val, uchar* change) {
     switch (bits) {
 #define SL_CASE(B) \
-    case B: return edgePairsFixed<B>(ca, cb, ma, mb, PA, NA, PB, NB, n, base, step, pos, val, change);
+    case B: return edgePairsFixed<B>(ca, cb, ma, mb, DA, DB, n, base, step, pos, val, change);
         SL_GRAY_PLANE_COUNTS(SL_CASE)
 #undef SL_CASE
         default: return;  // rejected by decodeAxis
     }
 }
 SL_SIMD_DISPATCH(void, edgePairs,
-                 (const uint16_t* ca, const uint16_t* cb, const uchar* ma, const uchar* mb, const uchar* const* PA,
-                  const uchar* const* NA, const uchar* const* PB, const uchar* const* NB, int bits, int n, float base,
-                  float step, float* pos, float* val, uchar* change),
-                 (ca, cb, ma, mb, PA, NA, PB, NB, bits, n, base, step, pos, val, change))
+                 (const uint16_t* ca, const uint16_t* cb, const uchar* ma, const uchar* mb, const uchar* const* DA,
+                  const uchar* const* DB, int bits, int n, float base, float step, float* pos, float* val,
+                  uchar* change),
+                 (ca, cb, ma, mb, DA, DB, bits, n, base, step, pos, val, change))
 
 // Value of a pixel at axis position x between edge records (lp, lv) before and (rp, rv) at or
 // after it: interpolated when both are edges one column apart, else the integer code.
@@ -223,15 +220,20 @@ SL_SIMD_DISPATCH(void, interpolateRow,
 
 // All bit planes of one row in one pass (code, contrast counters in registers): bit = pattern
 // > inverse, Gray → binary, shading = the largest |pattern − inverse|, mask: at most one plane
-// below `threshold` (the one whose edge crosses the pixel) and code < length.
-template <int B>
+// below `threshold` (the one whose edge crosses the pixel) and code < length. kContrast: also
+// writes every plane's |pattern − inverse| (the edge pass reads them).
+template <int B, bool kContrast>
 SL_SIMD_INLINE void bitPlanesFixed(const uchar* const* f, int n, int threshold, int length, uint16_t* __restrict code,
-                                   uchar* __restrict mask, uchar* __restrict shading) {
+                                   uchar* __restrict mask, uchar* __restrict shading, uchar* const* contrastOut) {
     const uchar* __restrict r[2 * B];
+    uchar* __restrict con[B];
     for (int k = 0; k < 2 * B; ++k) r[k] = f[k];
+    for (int p = 0; p < B; ++p) con[p] = kContrast ? contrastOut[p] : nullptr;
     // 8-bit lanes for the contrast tests and 16-bit lanes for the code: 32 to 64 pixels per
     // vector instruction.
     const uchar thr = static_cast<uchar>(threshold);
+    // No output overlaps an input (too many pointers for the vectoriser's run-time checks).
+#pragma GCC ivdep
     for (int i = 0; i < n; ++i) {
         uint16_t c = 0;
         uchar weak = 0, strong = 0;
@@ -240,6 +242,7 @@ SL_SIMD_INLINE void bitPlanesFixed(const uchar* const* f, int n, int threshold, 
             const uchar a = r[2 * p][i], b = r[2 * p + 1][i];
             const uchar hi = a > b ? a : b, lo = a > b ? b : a;
             const uchar d = static_cast<uchar>(hi - lo);
+            if (kContrast) con[p][i] = d;
             c = static_cast<uint16_t>((c << 1) | (a > b ? 1 : 0));
             weak = static_cast<uchar>(weak + (d < thr ? 1 : 0));
             strong = d > strong ? d : strong;
@@ -255,10 +258,12 @@ SL_SIMD_INLINE void bitPlanesFixed(const uchar* const* f, int n, int threshold, 
 }
 
 SL_SIMD_INLINE void bitPlanesRowBody(const uchar* const* f, int bits, int n, int threshold, int length, uint16_t* code,
-                                     uchar* mask, uchar* shading) {
+                                     uchar* mask, uchar* shading, uchar* const* contrast) {
     switch (bits) {
-#define SL_CASE(B) \
-    case B: return bitPlanesFixed<B>(f, n, threshold, length, code, mask, shading);
+#define SL_CASE(B)                                                                              \
+    case B:                                                                                     \
+        return contrast ? bitPlanesFixed<B, true>(f, n, threshold, length, code, mask, shading, contrast) \
+                        : bitPlanesFixed<B, false>(f, n, threshold, length, code, mask, shading, contrast);
         SL_GRAY_PLANE_COUNTS(SL_CASE)
 #undef SL_CASE
         default: return;  // rejected by decodeAxis
@@ -266,8 +271,19 @@ SL_SIMD_INLINE void bitPlanesRowBody(const uchar* const* f, int bits, int n, int
 }
 SL_SIMD_DISPATCH(void, bitPlanesRow,
                  (const uchar* const* f, int bits, int n, int threshold, int length, uint16_t* code, uchar* mask,
-                  uchar* shading),
-                 (f, bits, n, threshold, length, code, mask, shading))
+                  uchar* shading, uchar* const* contrast),
+                 (f, bits, n, threshold, length, code, mask, shading, contrast))
+
+// Every plane's |pattern − inverse| of one row (the vertical edge pass).
+SL_SIMD_INLINE void contrastRowBody(const uchar* const* f, int bits, int n, uchar* const* contrast) {
+    for (int p = 0; p < bits; ++p) {
+        const uchar *__restrict a = f[2 * p], *__restrict b = f[2 * p + 1];
+        uchar* __restrict d = contrast[p];
+        for (int i = 0; i < n; ++i) d[i] = static_cast<uchar>(a[i] > b[i] ? a[i] - b[i] : b[i] - a[i]);
+    }
+}
+SL_SIMD_DISPATCH(void, contrastRow, (const uchar* const* f, int bits, int n, uchar* const* contrast),
+                 (f, bits, n, contrast))
 
 }  // namespace
 
@@ -283,11 +299,18 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     out.mask.create(size, CV_8U);
     out.shading.create(size, CV_8U);
     cv::Mat codes(size, CV_16U);
-    // Bits, Gray decoding, contrast and mask of one camera row.
-    auto decodeRow = [&](int y, std::vector<const uchar*>& rows) {
+    // Bits, Gray decoding, contrast and mask of one camera row (with every plane's contrast
+    // when `contrast` is given).
+    auto decodeRow = [&](int y, std::vector<const uchar*>& rows, uchar* const* contrast) {
         for (int k = 0; k < 2 * bits; ++k) rows[k] = frames[k].ptr<uchar>(y);
         bitPlanesRow(rows.data(), bits, w, kMinContrast, a.length, codes.ptr<uint16_t>(y), out.mask.ptr<uchar>(y),
-                     out.shading.ptr<uchar>(y));
+                     out.shading.ptr<uchar>(y), contrast);
+    };
+    // Contrast rows of `bits` planes: n + 1 bytes each (the horizontal pass reads pixel i + 1).
+    auto contrastRows = [&](std::vector<uchar>& buf, std::vector<uchar*>& rowPtr) {
+        buf.assign(static_cast<size_t>(bits) * (w + 1), 0);
+        rowPtr.resize(bits);
+        for (int p = 0; p < bits; ++p) rowPtr[p] = buf.data() + static_cast<size_t>(p) * (w + 1);
     };
     if (!a.vertical) {
         // Everything per camera row while its frames are in cache.
@@ -298,17 +321,17 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
             std::vector<const uchar*> rows(2 * bits);
             std::vector<float> pos(w, 0.f), val(w, kNoEdge);
             std::vector<int> last(w), next(w);
-            std::vector<const uchar*> PA(bits), NA(bits), PB(bits), NB(bits);
+            std::vector<uchar> conBuf;
+            std::vector<uchar*> con;
+            contrastRows(conBuf, con);
+            std::vector<const uchar*> DA(con.begin(), con.end()), DB(bits);
+            for (int p = 0; p < bits; ++p) DB[p] = DA[p] + 1;
             for (int y = r0; y < r1; ++y) {
-                decodeRow(y, rows);
+                decodeRow(y, rows, con.data());
                 const uint16_t* code = codes.ptr<uint16_t>(y);
                 const uchar* m = out.mask.ptr<uchar>(y);
-                for (int p = 0; p < bits; ++p) {
-                    PA[p] = frames[2 * p].ptr<uchar>(y), NA[p] = frames[2 * p + 1].ptr<uchar>(y);
-                    PB[p] = PA[p] + 1, NB[p] = NA[p] + 1;
-                }
-                edgePairs(code, code + 1, m, m + 1, PA.data(), NA.data(), PB.data(), NB.data(), bits, w - 1, 0.f, 1.f,
-                          pos.data(), val.data(), change.data());
+                edgePairs(code, code + 1, m, m + 1, DA.data(), DB.data(), bits, w - 1, 0.f, 1.f, pos.data(),
+                          val.data(), change.data());
                 interpolateLine(code, m, pos.data(), val.data(), change.data(), w, last.data(), next.data(),
                                 out.coord.ptr<float>(y));
             }
@@ -318,7 +341,7 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     // Vertical axis: edges between camera rows y and y + 1, vectorised across the row.
     kernels::forRows(h, [&](int r0, int r1) {
         std::vector<const uchar*> rows(2 * bits);
-        for (int y = r0; y < r1; ++y) decodeRow(y, rows);
+        for (int y = r0; y < r1; ++y) decodeRow(y, rows, nullptr);
     });
     if (h < 2) {
         codes.convertTo(out.coord, CV_32F);
@@ -327,15 +350,26 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     // Edge records between rows y and y + 1 (row h − 1: sentinel, no edge, no change).
     cv::Mat pos(h, w, CV_32F, cv::Scalar(0)), val(h, w, CV_32F, cv::Scalar(kNoEdge)), change(h, w, CV_8U, cv::Scalar(0));
     kernels::forRows(h - 1, [&](int r0, int r1) {
-        std::vector<const uchar*> PA(bits), NA(bits), PB(bits), NB(bits);
+        // Contrasts of rows y (A) and y + 1 (B), the latter kept for the next pair.
+        std::vector<uchar> bufA, bufB;
+        std::vector<uchar*> conA, conB;
+        contrastRows(bufA, conA);
+        contrastRows(bufB, conB);
+        std::vector<const uchar*> rows(2 * bits);
+        auto contrastOf = [&](int y, std::vector<uchar*>& con) {
+            for (int k = 0; k < 2 * bits; ++k) rows[k] = frames[k].ptr<uchar>(y);
+            contrastRow(rows.data(), bits, w, con.data());
+        };
+        std::vector<const uchar*> DA(bits), DB(bits);
+        contrastOf(r0, conA);
         for (int y = r0; y < r1; ++y) {
-            for (int p = 0; p < bits; ++p) {
-                PA[p] = frames[2 * p].ptr<uchar>(y), NA[p] = frames[2 * p + 1].ptr<uchar>(y);
-                PB[p] = frames[2 * p].ptr<uchar>(y + 1), NB[p] = frames[2 * p + 1].ptr<uchar>(y + 1);
-            }
+            contrastOf(y + 1, conB);
+            std::copy(conA.begin(), conA.end(), DA.begin());
+            std::copy(conB.begin(), conB.end(), DB.begin());
             edgePairs(codes.ptr<uint16_t>(y), codes.ptr<uint16_t>(y + 1), out.mask.ptr<uchar>(y),
-                      out.mask.ptr<uchar>(y + 1), PA.data(), NA.data(), PB.data(), NB.data(), bits, w,
-                      static_cast<float>(y), 0.f, pos.ptr<float>(y), val.ptr<float>(y), change.ptr<uchar>(y));
+                      out.mask.ptr<uchar>(y + 1), DA.data(), DB.data(), bits, w, static_cast<float>(y), 0.f,
+                      pos.ptr<float>(y), val.ptr<float>(y), change.ptr<uchar>(y));
+            std::swap(conA, conB);
         }
     });
     // The scans run down and up the columns, element-wise across a stripe of columns: the
