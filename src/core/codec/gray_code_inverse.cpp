@@ -137,31 +137,34 @@ SL_SIMD_INLINE void interpolateLineBody(const uint16_t* __restrict code, const u
     // Fast path: runs of one code are short wherever a projector column covers only a few
     // camera pixels, so the nearest change on each side lies within kReach pairs; the records
     // are then picked from shifted contiguous loads (no gathers, no scan). A row where some run
-    // is longer falls back to the two scans below.
+    // is longer (a window of kReach pairs without a change) takes the two scans below.
     constexpr int kReach = 4;
     if (n > 2 * kReach + 1) {
-        int unresolved = 0;
-        for (int x = kReach; x < n - kReach; ++x) {
-            float lp = 0.f, lv = 0.f, rp = 0.f, rv = 0.f;
-            bool fl = false, fr = false;
+        int gaps = 0;
+        for (int j = 0; j + kReach <= n - 1; ++j)
+            gaps += (change[j] | change[j + 1] | change[j + 2] | change[j + 3]) == 0 ? 1 : 0;
+        static_assert(kReach == 4, "the window test above spans kReach pairs");
+        if (gaps == 0) {
+            // Change flags as 32-bit masks, the lane width of the selects.
+            int* __restrict cm = last;
+            for (int j = 0; j < n; ++j) cm[j] = -static_cast<int>(change[j] != 0);
+            for (int x = kReach; x < n - kReach; ++x) {
+                float lp = 0.f, lv = 0.f, rp = 0.f, rv = 0.f;
 #pragma GCC unroll 8
-            for (int k = kReach; k >= 1; --k) {
-                const bool c = change[x - k] != 0;
-                lp = c ? pos[x - k] : lp;
-                lv = c ? val[x - k] : lv;
-                fl = fl | c;
-            }
+                for (int k = kReach; k >= 1; --k) {
+                    const bool c = cm[x - k] != 0;
+                    lp = c ? pos[x - k] : lp;
+                    lv = c ? val[x - k] : lv;
+                }
 #pragma GCC unroll 8
-            for (int k = kReach - 1; k >= 0; --k) {
-                const bool c = change[x + k] != 0;
-                rp = c ? pos[x + k] : rp;
-                rv = c ? val[x + k] : rv;
-                fr = fr | c;
+                for (int k = kReach - 1; k >= 0; --k) {
+                    const bool c = cm[x + k] != 0;
+                    rp = c ? pos[x + k] : rp;
+                    rv = c ? val[x + k] : rv;
+                }
+                out[x] = interpolate(static_cast<float>(x), static_cast<float>(code[x]), mask[x] != 0, lp, lv, rp,
+                                     rv);
             }
-            unresolved += (fl & fr) ? 0 : 1;
-            out[x] = interpolate(static_cast<float>(x), static_cast<float>(code[x]), mask[x] != 0, lp, lv, rp, rv);
-        }
-        if (unresolved == 0) {
             // The row's ends through the scans' rule, pixel by pixel.
             for (int x = 0; x < kReach; ++x) {
                 interpolateEnd(code, mask, pos, val, change, n, x, out);
