@@ -53,41 +53,71 @@ const float kNoEdge = std::numeric_limits<float>::quiet_NaN();
     X(1) X(2) X(3) X(4) X(5) X(6) X(7) X(8) X(9) X(10) X(11) X(12) X(13) X(14) X(15) X(16)
 constexpr int kMaxPlanes = 16;
 
-// Edge records of n neighbour pairs A[i] | B[i] in one pass: DA / DB are the planes' contrasts
+// Edge records of n neighbour pairs A[i] | B[i]: DA / DB are the planes' contrasts
 // |pattern − inverse| of A and B; A's position along the axis is base + step·i. Codes lo and
 // lo + 1 differ in exactly one Gray bit, the lowest set bit of lo + 1, so that plane is the one
 // that flips between A and B: its (pattern − inverse) changes sign there, and with contrasts a, b
-// on either side the zero crossing lies at A + a / (a + b) (½ when both are 0). The plane is
-// picked by or-ing every plane's contrast under a compare with its bit, in 16-bit lanes with all
-// planes in registers, which vectorises where indexing the plane per pixel would not.
+// on either side the zero crossing lies at A + a / (a + b) (½ when both are 0).
 // pos = A + t, val = lo + ½ for a unit step inside the mask and NaN otherwise (NaN fails every
 // comparison of interpolate()), change = the codes differ or the pair leaves the mask.
+//
+// Two element-wise passes per block of pairs: the first picks a and b of the flipping plane by
+// or-ing every plane's contrast under a mask made from its bit (16-bit lanes, all planes in
+// registers, which vectorises where indexing the plane per pixel would not); the second
+// computes the records in float.
 template <int B>
-SL_SIMD_INLINE void edgePairsFixed(const uint16_t* __restrict ca, const uint16_t* __restrict cb,
-                                   const uchar* __restrict ma, const uchar* __restrict mb, const uchar* const* DA,
-                                   const uchar* const* DB, int n, float base, float step, float* __restrict pos,
-                                   float* __restrict val, uchar* __restrict change) {
+SL_SIMD_INLINE void flipContrast(const uint16_t* __restrict ca, const uint16_t* __restrict cb,
+                                 const uchar* const* DA, const uchar* const* DB, int n, uchar* __restrict aOut,
+                                 uchar* __restrict bOut) {
     const uchar *__restrict da[B], *__restrict db[B];
     for (int p = 0; p < B; ++p) da[p] = DA[p], db[p] = DB[p];
 #pragma GCC ivdep
     for (int i = 0; i < n; ++i) {
-        const uint16_t c0 = ca[i], c1 = cb[i];
-        const uint16_t l = c0 < c1 ? c0 : c1, h = static_cast<uint16_t>(l + 1);
-        const uint16_t bit = static_cast<uint16_t>(h & static_cast<uint16_t>(-h));  // plane B − 1 − log2(bit)
+        const uint16_t l = ca[i] < cb[i] ? ca[i] : cb[i], h = static_cast<uint16_t>(l + 1);
+        const uint16_t bit = static_cast<uint16_t>(h & static_cast<uint16_t>(-h));
         uint16_t a = 0, b = 0;
 #pragma GCC unroll 16
         for (int p = 0; p < B; ++p) {
-            const uint16_t sel = bit == static_cast<uint16_t>(1u << (B - 1 - p)) ? 0xffff : 0;
+            const uint16_t sel = static_cast<uint16_t>(-((bit >> (B - 1 - p)) & 1));  // bit is one-hot
             a = static_cast<uint16_t>(a | (da[p][i] & sel));
             b = static_cast<uint16_t>(b | (db[p][i] & sel));
         }
+        aOut[i] = static_cast<uchar>(a), bOut[i] = static_cast<uchar>(b);
+    }
+}
+
+SL_SIMD_INLINE void edgeRecords(const uint16_t* __restrict ca, const uint16_t* __restrict cb,
+                                const uchar* __restrict ma, const uchar* __restrict mb,
+                                const uchar* __restrict as, const uchar* __restrict bs, int n, float base,
+                                float step, float* __restrict pos, float* __restrict val,
+                                uchar* __restrict change) {
+    for (int i = 0; i < n; ++i) {
+        const uint16_t c0 = ca[i], c1 = cb[i];
+        const uint16_t l = c0 < c1 ? c0 : c1;
         const int d = static_cast<int>(c1) - static_cast<int>(c0);
         const bool both = (ma[i] != 0) & (mb[i] != 0);
-        const float f0 = static_cast<float>(a), sum = static_cast<float>(a + b);
+        const float f0 = static_cast<float>(as[i]), sum = f0 + static_cast<float>(bs[i]);
         pos[i] = base + step * static_cast<float>(i) + (sum > 0.f ? f0 / (sum > 0.f ? sum : 1.f) : 0.5f);
         const bool isEdge = ((d == 1) | (d == -1)) & both;
         val[i] = isEdge ? static_cast<float>(l) + 0.5f : kNoEdge;
         change[i] = (d != 0) | !both;
+    }
+}
+
+template <int B>
+SL_SIMD_INLINE void edgePairsFixed(const uint16_t* ca, const uint16_t* cb, const uchar* ma, const uchar* mb,
+                                   const uchar* const* DA, const uchar* const* DB, int n, float base, float step,
+                                   float* pos, float* val, uchar* change) {
+    constexpr int kBlock = 512;
+    uchar as[kBlock], bs[kBlock];
+    for (int i0 = 0; i0 < n; i0 += kBlock) {
+        const int m = std::min(kBlock, n - i0);
+        const uchar* da[B];
+        const uchar* db[B];
+        for (int p = 0; p < B; ++p) da[p] = DA[p] + i0, db[p] = DB[p] + i0;
+        flipContrast<B>(ca + i0, cb + i0, da, db, m, as, bs);
+        edgeRecords(ca + i0, cb + i0, ma + i0, mb + i0, as, bs, m, base + step * static_cast<float>(i0), step,
+                    pos + i0, val + i0, change + i0);
     }
 }
 
