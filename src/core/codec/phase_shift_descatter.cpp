@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/codec/avx2_math.h"
 #include "core/codec/phase_chain.h"
 #include "core/util/simd_dispatch.h"
 
@@ -326,6 +327,68 @@ SL_SIMD_DISPATCH(void, choose, SL_CHOOSE_ARGS, SL_CHOOSE_CALL)
 SL_SIMD_DISPATCH(void, solve, SL_SOLVE_ARGS, SL_SOLVE_CALL)
 SL_SIMD_DISPATCH(void, finish, SL_FINISH_ARGS, SL_FINISH_CALL)
 
+void loadBlockRow(const uchar* const* I, int n, const GammaModel& model, float* v, float* peak);
+
+// toFloat6 + block for a linear projector: the frames go straight into the block arithmetic.
+// v: scratch of 6 rows (unused by the AVX2 build, which reads the bytes itself).
+SL_AI void blockRowBody(const uchar* const* I, int n, float cueScale, float* v, float* peak, float* P, float* cue,
+                        float* B, float* Bc, float* dm) {
+    toFloat6Body(I[0], I[1], I[2], I[3], I[4], I[5], n, v, v + n, v + 2 * n, v + 3 * n, v + 4 * n, v + 5 * n, peak);
+    blockBody(v, n, cueScale, P, cue, B, Bc, dm);
+}
+#if defined(SL_HAVE_AVX2_KERNELS)
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=fast")
+__attribute__((target("avx2,fma"))) void blockRowAvx2(const uchar* const* I, int n, float cueScale, float* v,
+                                                      float* peak, float* P, float* cue, float* B, float* Bc,
+                                                      float* dm) {
+    const __m256 is3 = _mm256_set1_ps(kInvSqrt3), third = _mm256_set1_ps(1.f / 3), two = _mm256_set1_ps(2.f);
+    const __m256 negInv2Pi = _mm256_set1_ps(-kInvTwoPi), cs = _mm256_set1_ps(cueScale);
+    int x = 0;
+    for (; x + 8 <= n; x += 8) {
+        __m128i b[6];
+        __m256 f[6];
+        for (int k = 0; k < 6; ++k) {
+            b[k] = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(I[k] + x));
+            f[k] = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(b[k]));
+        }
+        const __m128i pk = _mm_max_epu8(_mm_max_epu8(_mm_max_epu8(b[0], b[1]), _mm_max_epu8(b[2], b[3])),
+                                        _mm_max_epu8(b[4], b[5]));
+        _mm256_storeu_ps(peak + x, _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(pk)));
+        const __m256 S = _mm256_mul_ps(is3, _mm256_sub_ps(f[1], f[2]));
+        const __m256 C = _mm256_mul_ps(_mm256_sub_ps(_mm256_fmsub_ps(two, f[0], f[1]), f[2]), third);
+        const __m256 Sc = _mm256_mul_ps(is3, _mm256_sub_ps(f[4], f[5]));
+        const __m256 Cc = _mm256_mul_ps(_mm256_sub_ps(_mm256_fmsub_ps(two, f[3], f[4]), f[5]), third);
+        _mm256_storeu_ps(P + x, _mm256_mul_ps(avx2::atan2p8(S, C), negInv2Pi));
+        _mm256_storeu_ps(cue + x, _mm256_mul_ps(avx2::atan2p8(Sc, Cc), cs));
+        _mm256_storeu_ps(B + x, _mm256_sqrt_ps(_mm256_fmadd_ps(S, S, _mm256_mul_ps(C, C))));
+        _mm256_storeu_ps(Bc + x, _mm256_sqrt_ps(_mm256_fmadd_ps(Sc, Sc, _mm256_mul_ps(Cc, Cc))));
+        const __m256 sf = _mm256_add_ps(_mm256_add_ps(f[0], f[1]), f[2]);
+        const __m256 sc = _mm256_add_ps(_mm256_add_ps(f[3], f[4]), f[5]);
+        _mm256_storeu_ps(dm + x, _mm256_mul_ps(_mm256_sub_ps(sf, sc), third));
+    }
+    if (x < n) {
+        const uchar* tail[6];
+        for (int k = 0; k < 6; ++k) tail[k] = I[k] + x;
+        blockRowBody(tail, n - x, cueScale, v, peak + x, P + x, cue + x, B + x, Bc + x, dm + x);
+    }
+}
+#pragma GCC pop_options
+#endif
+SL_SIMD_DISPATCH_HAND_AVX2(void, blockRow,
+                           (const uchar* const* I, int n, float cueScale, float* v, float* peak, float* P,
+                            float* cue, float* B, float* Bc, float* dm),
+                           (I, n, cueScale, v, peak, P, cue, B, Bc, dm))
+
+// One 6-frame block: the samples (linearised through the projector model unless it is linear),
+// the raw per-pixel peak and the block quantities of blockBody.
+void blockFrames(const uchar* const* I, int n, const GammaModel& model, float cueScale, float* v, float* peak,
+                 float* P, float* cue, float* B, float* Bc, float* dm) {
+    if (model.linear()) return blockRow(I, n, cueScale, v, peak, P, cue, B, Bc, dm);
+    loadBlockRow(I, n, model, v, peak);
+    block(v, n, cueScale, P, cue, B, Bc, dm);
+}
+
 // One 6-frame block row as float samples (linearised through a non-linear model) and the
 // raw per-pixel peak.
 void loadBlockRow(const uchar* const* I, int n, const GammaModel& model, float* v, float* peak) {
@@ -357,8 +420,7 @@ AxisMaps PhaseShiftDescatterDecoder::decodeAxis(const cv::Mat* frames, const Cod
         for (int y = r0; y < r1; ++y) {
             const uchar* I[6];
             for (int k = 0; k < 6; ++k) I[k] = frames[k].ptr<uchar>(y);
-            loadBlockRow(I, n, model, v, peak);
-            block(v, n, float(E::kPeriods) * kInvTwoPi, P, z, B, Bc, dm);
+            blockFrames(I, n, model, float(E::kPeriods) * kInvTwoPi, v, peak, P, z, B, Bc, dm);
             choose(P, z, B, Bc, dm, peak, n, p, out.coord.ptr<float>(y), g);
             finish(g, B, n, out.mask.ptr<uchar>(y), out.shading.ptr<uchar>(y));
         }
@@ -396,10 +458,8 @@ DecodedMaps PhaseShiftDescatterDecoder::decode(const FrameSequence& frames) cons
         for (int y = r0; y < r1; ++y) {
             const uchar *Ih[6], *Iv[6];
             for (int j = 0; j < 6; ++j) Ih[j] = frames[j].ptr<uchar>(y), Iv[j] = frames[6 + j].ptr<uchar>(y);
-            loadBlockRow(Ih, n, model, v, pkh);
-            block(v, n, float(W) * kInvTwoPi, fh, c0, Bh, Bch, dmh);
-            loadBlockRow(Iv, n, model, v, pkv);
-            block(v, n, float(H) * kInvTwoPi, fv, r0v, Bv, Bcv, dmv);
+            blockFrames(Ih, n, model, float(W) * kInvTwoPi, v, pkh, fh, c0, Bh, Bch, dmh);
+            blockFrames(Iv, n, model, float(H) * kInvTwoPi, v, pkv, fv, r0v, Bv, Bcv, dmv);
             solve(fh, c0, Bh, pkh, fv, r0v, Bv, pkv, n, k, out.up.ptr<float>(y), out.vp.ptr<float>(y), g);
             finish(g, Bh, n, out.mask.ptr<uchar>(y), out.shading.ptr<uchar>(y));
         }
