@@ -103,7 +103,24 @@ SL_SIMD_INLINE void phaseRowBody(const float* S, const float* C, float ampScale,
 }
 SL_SIMD_DISPATCH(void, phaseRow, (const float* S, const float* C, float ampScale, int n, float* phase, float* amp), (S, C, ampScale, n, phase, amp))
 
+// The group sizes with an unrolled kernel (others take accumulateRow + phaseRow).
+#define SL_PHASE_GROUP_SIZES(X) X(3) X(4) X(5) X(6) X(8) X(9) X(12)
+
 namespace {
+// maxIO = max(maxIO, every sample of N rows), byte-wide (32 pixels per AVX2 instruction).
+template <int N>
+SL_SIMD_INLINE void maxRowsFixed(const uchar* const* rows, int n, uchar* __restrict maxIO) {
+    const uchar* __restrict r[N];
+    for (int k = 0; k < N; ++k) r[k] = rows[k];
+#pragma GCC ivdep
+    for (int i = 0; i < n; ++i) {
+        uchar m = maxIO[i];
+#pragma GCC unroll 16
+        for (int k = 0; k < N; ++k) m = r[k][i] > m ? r[k][i] : m;
+        maxIO[i] = m;
+    }
+}
+
 // A group of N frames with the frame loop unrolled: one pass over the pixels, the sums stay in
 // registers. The maximum runs as its own byte-wide loop (32 pixels per instruction): mixing it
 // into the float loop would make the vectoriser work on 32 pixels at once and spill.
@@ -129,15 +146,7 @@ SL_SIMD_INLINE void phaseGroupFixed(const uchar* const* rowsIn, const StepWeight
         if (kAmp) amp[i] = ampScale * std::sqrt(S * S + C * C);
         if (kMean) mean[i] = A;
     }
-    if (kMax) {
-#pragma GCC ivdep
-        for (int i = 0; i < n; ++i) {
-            uchar m = maxIO[i];
-#pragma GCC unroll 16
-            for (int k = 0; k < N; ++k) m = r[k][i] > m ? r[k][i] : m;
-            maxIO[i] = m;
-        }
-    }
+    if (kMax) maxRowsFixed<N>(rowsIn, n, maxIO);
 }
 
 template <int N>
@@ -160,13 +169,10 @@ SL_SIMD_INLINE void phaseGroupN(const uchar* const* rows, const StepWeights& w, 
 SL_SIMD_INLINE void phaseGroupRowBody(const uchar* const* rows, const StepWeights& w, int n, float* phase,
                                       float* amp, float* mean, uchar* maxIO) {
     switch (w.size()) {
-        case 3: return phaseGroupN<3>(rows, w, n, phase, amp, mean, maxIO);
-        case 4: return phaseGroupN<4>(rows, w, n, phase, amp, mean, maxIO);
-        case 5: return phaseGroupN<5>(rows, w, n, phase, amp, mean, maxIO);
-        case 6: return phaseGroupN<6>(rows, w, n, phase, amp, mean, maxIO);
-        case 8: return phaseGroupN<8>(rows, w, n, phase, amp, mean, maxIO);
-        case 9: return phaseGroupN<9>(rows, w, n, phase, amp, mean, maxIO);
-        case 12: return phaseGroupN<12>(rows, w, n, phase, amp, mean, maxIO);
+#define SL_CASE(N) \
+    case N: return phaseGroupN<N>(rows, w, n, phase, amp, mean, maxIO);
+        SL_PHASE_GROUP_SIZES(SL_CASE)
+#undef SL_CASE
         default: break;
     }
     // Any other size: sums through a small block buffer.
@@ -251,17 +257,7 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2N(const uchar* const* row
         case 2: phaseGroupAvx2Fixed<N, false, true>(rows, w, n, phase, amp, mean); break;
         default: phaseGroupAvx2Fixed<N, true, true>(rows, w, n, phase, amp, mean); break;
     }
-    if (maxIO) {
-        const uchar* __restrict r[N];
-        for (int k = 0; k < N; ++k) r[k] = rows[k];
-#pragma GCC ivdep
-        for (int i = 0; i < n; ++i) {
-            uchar m = maxIO[i];
-#pragma GCC unroll 16
-            for (int k = 0; k < N; ++k) m = r[k][i] > m ? r[k][i] : m;
-            maxIO[i] = m;
-        }
-    }
+    if (maxIO) maxRowsFixed<N>(rows, n, maxIO);
 }
 }  // namespace
 
@@ -269,13 +265,10 @@ __attribute__((target("avx2,fma"))) static void phaseGroupRowAvx2(const uchar* c
                                                                   int n, float* phase, float* amp, float* mean,
                                                                   uchar* maxIO) {
     switch (w.size()) {
-        case 3: return phaseGroupAvx2N<3>(rows, w, n, phase, amp, mean, maxIO);
-        case 4: return phaseGroupAvx2N<4>(rows, w, n, phase, amp, mean, maxIO);
-        case 5: return phaseGroupAvx2N<5>(rows, w, n, phase, amp, mean, maxIO);
-        case 6: return phaseGroupAvx2N<6>(rows, w, n, phase, amp, mean, maxIO);
-        case 8: return phaseGroupAvx2N<8>(rows, w, n, phase, amp, mean, maxIO);
-        case 9: return phaseGroupAvx2N<9>(rows, w, n, phase, amp, mean, maxIO);
-        case 12: return phaseGroupAvx2N<12>(rows, w, n, phase, amp, mean, maxIO);
+#define SL_CASE(N) \
+    case N: return phaseGroupAvx2N<N>(rows, w, n, phase, amp, mean, maxIO);
+        SL_PHASE_GROUP_SIZES(SL_CASE)
+#undef SL_CASE
         default: return phaseGroupRowBody(rows, w, n, phase, amp, mean, maxIO);
     }
 }

@@ -81,6 +81,32 @@ __attribute__((target("avx2,fma"), always_inline)) inline void storeInterleaved2
     _mm256_stream_ps(o + 16, _mm256_permute2f128_ps(p14, p25, 0x31));
 }
 
+// The plane's coefficients and the depth limits, broadcast for the AVX2 row kernels.
+struct Plane256 {
+    __m256 a0, a1, a2, a3, b0, b1, b2, b3, lo, hi, nan;
+};
+__attribute__((target("avx2,fma"), always_inline)) inline Plane256 plane256(const PlaneCoeffs& k, float zmin,
+                                                                            float zmax) {
+    return {_mm256_set1_ps(k.a0), _mm256_set1_ps(k.a1), _mm256_set1_ps(k.a2), _mm256_set1_ps(k.a3),
+            _mm256_set1_ps(k.b0), _mm256_set1_ps(k.b1), _mm256_set1_ps(k.b2), _mm256_set1_ps(k.b3),
+            _mm256_set1_ps(zmin), _mm256_set1_ps(zmax), _mm256_set1_ps(kNaN)};
+}
+// Eight points of planeRowBody from their rays, streamed to a 32-byte aligned `out`.
+__attribute__((target("avx2,fma"), always_inline)) inline void planePoints256(const Plane256& k, __m256 dx,
+                                                                              __m256 dy, const float* coord,
+                                                                              const uchar* mask, float* out) {
+    const __m256 c = _mm256_loadu_ps(coord);
+    const __m256 den = _mm256_fmadd_ps(c, _mm256_fmadd_ps(k.b0, dx, _mm256_fmadd_ps(k.b1, dy, k.b2)),
+                                       _mm256_fmadd_ps(k.a0, dx, _mm256_fmadd_ps(k.a1, dy, k.a2)));
+    const __m256 z = _mm256_div_ps(_mm256_fnmsub_ps(c, k.b3, k.a3), den);  // −(a3 + c·b3) / den
+    const __m128i m8 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(mask));
+    const __m256 set = _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_cvtepu8_epi32(m8), _mm256_setzero_si256()));
+    const __m256 ok = _mm256_and_ps(set, _mm256_and_ps(_mm256_cmp_ps(z, k.lo, _CMP_GT_OQ),
+                                                       _mm256_cmp_ps(z, k.hi, _CMP_LT_OQ)));
+    storeInterleaved256(_mm256_blendv_ps(k.nan, _mm256_mul_ps(z, dx), ok),
+                        _mm256_blendv_ps(k.nan, _mm256_mul_ps(z, dy), ok), _mm256_blendv_ps(k.nan, z, ok), out);
+}
+
 // planeRow for AVX2 + FMA with the points written by non-temporal stores (see the AVX-512
 // kernel below): 8 pixels per step, interleaved into three x, y, z vectors by in-lane shuffles.
 __attribute__((target("avx2,fma"))) void planeRowStreaming256(const float* rays, const float* coord,
@@ -89,10 +115,7 @@ __attribute__((target("avx2,fma"))) void planeRowStreaming256(const float* rays,
     int x = 0;
     while (x < n && (reinterpret_cast<uintptr_t>(out + 3 * x) & 31u) != 0) ++x;
     planeRowBody(rays, coord, mask, x, k, zmin, zmax, out);
-    const __m256 a0 = _mm256_set1_ps(k.a0), a1 = _mm256_set1_ps(k.a1), a2 = _mm256_set1_ps(k.a2),
-                 a3 = _mm256_set1_ps(k.a3), b0 = _mm256_set1_ps(k.b0), b1 = _mm256_set1_ps(k.b1),
-                 b2 = _mm256_set1_ps(k.b2), b3 = _mm256_set1_ps(k.b3), lo = _mm256_set1_ps(zmin),
-                 hi = _mm256_set1_ps(zmax), nan = _mm256_set1_ps(kNaN);
+    const Plane256 p = plane256(k, zmin, zmax);
     for (; x + 8 <= n; x += 8) {
         const __m256 r0 = _mm256_loadu_ps(rays + 2 * x), r1 = _mm256_loadu_ps(rays + 2 * x + 8);
         // shuffle_ps gives pixels 0 1 4 5 | 2 3 6 7; the 64-bit permute restores the order.
@@ -100,19 +123,7 @@ __attribute__((target("avx2,fma"))) void planeRowStreaming256(const float* rays,
             _mm256_castps_pd(_mm256_shuffle_ps(r0, r1, _MM_SHUFFLE(2, 0, 2, 0))), _MM_SHUFFLE(3, 1, 2, 0)));
         const __m256 dy = _mm256_castpd_ps(_mm256_permute4x64_pd(
             _mm256_castps_pd(_mm256_shuffle_ps(r0, r1, _MM_SHUFFLE(3, 1, 3, 1))), _MM_SHUFFLE(3, 1, 2, 0)));
-        const __m256 c = _mm256_loadu_ps(coord + x);
-        const __m256 den = _mm256_fmadd_ps(c, _mm256_fmadd_ps(b0, dx, _mm256_fmadd_ps(b1, dy, b2)),
-                                           _mm256_fmadd_ps(a0, dx, _mm256_fmadd_ps(a1, dy, a2)));
-        const __m256 z = _mm256_div_ps(_mm256_fnmsub_ps(c, b3, a3), den);  // −(a3 + c·b3) / den
-        const __m128i m8 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(mask + x));
-        const __m256 set = _mm256_castsi256_ps(
-            _mm256_cmpgt_epi32(_mm256_cvtepu8_epi32(m8), _mm256_setzero_si256()));
-        const __m256 ok = _mm256_and_ps(set, _mm256_and_ps(_mm256_cmp_ps(z, lo, _CMP_GT_OQ),
-                                                           _mm256_cmp_ps(z, hi, _CMP_LT_OQ)));
-        const __m256 X = _mm256_blendv_ps(nan, _mm256_mul_ps(z, dx), ok);
-        const __m256 Y = _mm256_blendv_ps(nan, _mm256_mul_ps(z, dy), ok);
-        const __m256 Z = _mm256_blendv_ps(nan, z, ok);
-        storeInterleaved256(X, Y, Z, out + 3 * x);
+        planePoints256(p, dx, dy, coord + x, mask + x, out + 3 * x);
     }
     _mm_sfence();  // the points are read by other threads once the row loop has joined
     planeRowBody(rays + 2 * x, coord + x, mask + x, n - x, k, zmin, zmax, out + 3 * x);
@@ -150,26 +161,9 @@ __attribute__((target("avx2,fma"))) void planeRowKnots256(const float* knots, co
         planeRowBody(r, coord + x, mask + x, 1, k, zmin, zmax, out + 3 * x);
         ++x;
     }
-    const __m256 a0 = _mm256_set1_ps(k.a0), a1 = _mm256_set1_ps(k.a1), a2 = _mm256_set1_ps(k.a2),
-                 a3 = _mm256_set1_ps(k.a3), b0 = _mm256_set1_ps(k.b0), b1 = _mm256_set1_ps(k.b1),
-                 b2 = _mm256_set1_ps(k.b2), b3 = _mm256_set1_ps(k.b3), lo = _mm256_set1_ps(zmin),
-                 hi = _mm256_set1_ps(zmax), nan = _mm256_set1_ps(kNaN);
-    for (; x + 8 <= n; x += 8) {
-        const __m256 dx = _mm256_loadu_ps(dxs + x), dy = _mm256_loadu_ps(dys + x);
-        const __m256 c = _mm256_loadu_ps(coord + x);
-        const __m256 den = _mm256_fmadd_ps(c, _mm256_fmadd_ps(b0, dx, _mm256_fmadd_ps(b1, dy, b2)),
-                                           _mm256_fmadd_ps(a0, dx, _mm256_fmadd_ps(a1, dy, a2)));
-        const __m256 z = _mm256_div_ps(_mm256_fnmsub_ps(c, b3, a3), den);  // −(a3 + c·b3) / den
-        const __m128i m8 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(mask + x));
-        const __m256 set = _mm256_castsi256_ps(
-            _mm256_cmpgt_epi32(_mm256_cvtepu8_epi32(m8), _mm256_setzero_si256()));
-        const __m256 ok = _mm256_and_ps(set, _mm256_and_ps(_mm256_cmp_ps(z, lo, _CMP_GT_OQ),
-                                                           _mm256_cmp_ps(z, hi, _CMP_LT_OQ)));
-        const __m256 X = _mm256_blendv_ps(nan, _mm256_mul_ps(z, dx), ok);
-        const __m256 Y = _mm256_blendv_ps(nan, _mm256_mul_ps(z, dy), ok);
-        const __m256 Z = _mm256_blendv_ps(nan, z, ok);
-        storeInterleaved256(X, Y, Z, out + 3 * x);
-    }
+    const Plane256 p = plane256(k, zmin, zmax);
+    for (; x + 8 <= n; x += 8)
+        planePoints256(p, _mm256_loadu_ps(dxs + x), _mm256_loadu_ps(dys + x), coord + x, mask + x, out + 3 * x);
     _mm_sfence();  // the points are read by other threads once the row loop has joined
     for (; x < n; ++x) {
         const float r[2] = {dxs[x], dys[x]};
