@@ -319,12 +319,78 @@ SL_SIMD_INLINE void unwrapFinishRowBody(const float* phase, const float* coarse,
         unwrapFinishRowT<false>(phase, coarse, period, maxK, amp, minAmp, shadingScale, maxSample, length, n,
                                 coord, mask, shading);
 }
-SL_SIMD_DISPATCH(void, unwrapFinishRow,
-                 (const float* phase, const float* coarse, float period, int maxK, const float* amp,
-                  float minAmp, float shadingScale, const uchar* maxSample, float length, int n,
-                  float* coord, uchar* mask, uchar* shading),
-                 (phase, coarse, period, maxK, amp, minAmp, shadingScale, maxSample, length, n, coord,
-                  mask, shading))
+#if defined(SL_HAVE_AVX2_KERNELS)
+// AVX2 builds of the unwrapping rows: the compiler's versions spend most of their time
+// narrowing 32-bit masks to the byte mask and shading. Same arithmetic as the bodies (round
+// halves away from zero, the same order of operations).
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=fast")
+namespace {
+// k = roundNearest(coarse/P − f) and the consistency test of unwrapRow, 8 pixels: returns the
+// unwrapped coordinate and sets `ok` to the lanes that pass.
+__attribute__((target("avx2,fma"), always_inline)) inline __m256 unwrap8(__m256 f, __m256 coarse, __m256 invP,
+                                                                         __m256 period, __m256 fk, __m256& ok) {
+    const __m256 kr = _mm256_fmsub_ps(coarse, invP, f);
+    const __m256 half = _mm256_or_ps(_mm256_set1_ps(0.5f), _mm256_and_ps(kr, _mm256_set1_ps(-0.0f)));
+    const __m256 k = _mm256_cvtepi32_ps(_mm256_cvttps_epi32(_mm256_add_ps(kr, half)));
+    const __m256 d = _mm256_sub_ps(kr, k);
+    ok = _mm256_and_ps(_mm256_cmp_ps(d, _mm256_set1_ps(0.25f), _CMP_LT_OQ),
+                       _mm256_cmp_ps(d, _mm256_set1_ps(-0.25f), _CMP_GT_OQ));
+    ok = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(k, _mm256_setzero_ps(), _CMP_GE_OQ),
+                                         _mm256_cmp_ps(k, fk, _CMP_LE_OQ)));
+    return _mm256_mul_ps(_mm256_add_ps(f, k), period);
+}
+// mask[0..8) &= the lanes of `ok` (a float compare mask), in place.
+__attribute__((target("avx2,fma"), always_inline)) inline void andMask8(uchar* mask, __m256 ok, __m128i keep) {
+    const __m256i i = _mm256_castps_si256(ok);
+    const __m128i w = _mm_packs_epi32(_mm256_castsi256_si128(i), _mm256_extracti128_si256(i, 1));
+    const __m128i b = _mm_and_si128(_mm_and_si128(_mm_packs_epi16(w, w), keep),
+                                    _mm_loadl_epi64(reinterpret_cast<const __m128i*>(mask)));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(mask), b);
+}
+}  // namespace
+
+__attribute__((target("avx2,fma"))) static void unwrapFinishRowAvx2(const float* phase, const float* coarse,
+                                                                    float period, int maxK, const float* amp,
+                                                                    float minAmp, float shadingScale,
+                                                                    const uchar* maxSample, float length, int n,
+                                                                    float* coord, uchar* mask, uchar* shading) {
+    const __m256 inv2pi = _mm256_set1_ps(1.0f / kTwoPi), P = _mm256_set1_ps(period);
+    const __m256 invP = _mm256_set1_ps(1.0f / period), fk = _mm256_set1_ps(static_cast<float>(maxK));
+    const __m256 edge = _mm256_set1_ps(length - 0.5f), minA = _mm256_set1_ps(minAmp);
+    const __m256 sc = _mm256_set1_ps(shadingScale);
+    const __m128i full = _mm_set1_epi8(static_cast<char>(0xff));
+    int i = 0;
+    for (; i + 8 <= n; i += 8) {
+        const __m256 f = _mm256_mul_ps(_mm256_loadu_ps(phase + i), inv2pi);
+        __m256 ok, c;
+        if (coarse) {
+            c = unwrap8(f, _mm256_loadu_ps(coarse + i), invP, P, fk, ok);
+        } else {
+            c = _mm256_mul_ps(f, P);
+            ok = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
+        }
+        const __m256 b = _mm256_loadu_ps(amp + i);
+        ok = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(b, minA, _CMP_GT_OQ), _mm256_cmp_ps(c, edge, _CMP_LT_OQ)));
+        _mm256_storeu_ps(coord + i, c);
+        // maxSample < 255
+        const __m128i unclipped = _mm_andnot_si128(
+            _mm_cmpeq_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(maxSample + i)), full), full);
+        andMask8(mask + i, ok, unclipped);
+        avx2::storeSat8(shading + i, _mm256_max_ps(_mm256_mul_ps(b, sc), _mm256_setzero_ps()));
+    }
+    if (i < n)
+        unwrapFinishRowBody(phase + i, coarse ? coarse + i : nullptr, period, maxK, amp + i, minAmp, shadingScale,
+                            maxSample + i, length, n - i, coord + i, mask + i, shading + i);
+}
+#pragma GCC pop_options
+#endif
+SL_SIMD_DISPATCH_HAND_AVX2(void, unwrapFinishRow,
+                           (const float* phase, const float* coarse, float period, int maxK, const float* amp,
+                            float minAmp, float shadingScale, const uchar* maxSample, float length, int n,
+                            float* coord, uchar* mask, uchar* shading),
+                           (phase, coarse, period, maxK, amp, minAmp, shadingScale, maxSample, length, n, coord,
+                            mask, shading))
 
 SL_SIMD_INLINE void unwrapRowBody(const float* phase, const float* coarse, float period, int maxK, int n, float* out,
                uchar* mask) {
