@@ -158,50 +158,61 @@ inline void interpolateEnd(const uint16_t* code, const uchar* mask, const float*
                          val[ri]);
 }
 
+// Fast path of interpolateLine: runs of one code are short wherever a projector column covers
+// only a few camera pixels, so the nearest change on each side lies within R pairs; the records
+// are then picked from shifted contiguous loads (no gathers, no scan). Valid when every window
+// of R pairs holds a change (shortRuns<R>). cm: scratch of n ints.
+template <int R>
+SL_SIMD_INLINE bool shortRuns(const uchar* __restrict change, int n) {
+    int gaps = 0;
+    for (int j = 0; j + R <= n - 1; ++j) {
+        uchar any = 0;
+#pragma GCC unroll 8
+        for (int k = 0; k < R; ++k) any = static_cast<uchar>(any | change[j + k]);
+        gaps += any == 0 ? 1 : 0;
+    }
+    return gaps == 0;
+}
+template <int R>
+SL_SIMD_INLINE void interpolateShort(const uint16_t* __restrict code, const uchar* __restrict mask,
+                                     const float* __restrict pos, const float* __restrict val,
+                                     const uchar* __restrict change, int n, int* __restrict cm,
+                                     float* __restrict out) {
+    // Change flags as 32-bit masks, the lane width of the selects.
+    for (int j = 0; j < n; ++j) cm[j] = -static_cast<int>(change[j] != 0);
+    for (int x = R; x < n - R; ++x) {
+        float lp = 0.f, lv = 0.f, rp = 0.f, rv = 0.f;
+#pragma GCC unroll 8
+        for (int k = R; k >= 1; --k) {
+            const bool c = cm[x - k] != 0;
+            lp = c ? pos[x - k] : lp;
+            lv = c ? val[x - k] : lv;
+        }
+#pragma GCC unroll 8
+        for (int k = R - 1; k >= 0; --k) {
+            const bool c = cm[x + k] != 0;
+            rp = c ? pos[x + k] : rp;
+            rv = c ? val[x + k] : rv;
+        }
+        out[x] = interpolate(static_cast<float>(x), static_cast<float>(code[x]), mask[x] != 0, lp, lv, rp, rv);
+    }
+    // The row's ends through the scans' rule, pixel by pixel.
+    for (int x = 0; x < R; ++x) {
+        interpolateEnd(code, mask, pos, val, change, n, x, out);
+        interpolateEnd(code, mask, pos, val, change, n, n - 1 - x, out);
+    }
+}
+
 // One line of pixels with its edge records (pair i between pixels i and i + 1; pair n − 1 is a
-// sentinel: no edge, no change). last/next: scratch.
+// sentinel: no edge, no change). last/next: scratch. Rows whose runs all fit 2 or 4 pairs take
+// the fast path; the others the two scans below.
 SL_SIMD_INLINE void interpolateLineBody(const uint16_t* __restrict code, const uchar* __restrict mask,
                                         const float* __restrict pos, const float* __restrict val,
                                         const uchar* __restrict change, int n, int* __restrict last,
                                         int* __restrict next, float* __restrict out) {
-    // Fast path: runs of one code are short wherever a projector column covers only a few
-    // camera pixels, so the nearest change on each side lies within kReach pairs; the records
-    // are then picked from shifted contiguous loads (no gathers, no scan). A row where some run
-    // is longer (a window of kReach pairs without a change) takes the two scans below.
-    constexpr int kReach = 4;
-    if (n > 2 * kReach + 1) {
-        int gaps = 0;
-        for (int j = 0; j + kReach <= n - 1; ++j)
-            gaps += (change[j] | change[j + 1] | change[j + 2] | change[j + 3]) == 0 ? 1 : 0;
-        static_assert(kReach == 4, "the window test above spans kReach pairs");
-        if (gaps == 0) {
-            // Change flags as 32-bit masks, the lane width of the selects.
-            int* __restrict cm = last;
-            for (int j = 0; j < n; ++j) cm[j] = -static_cast<int>(change[j] != 0);
-            for (int x = kReach; x < n - kReach; ++x) {
-                float lp = 0.f, lv = 0.f, rp = 0.f, rv = 0.f;
-#pragma GCC unroll 8
-                for (int k = kReach; k >= 1; --k) {
-                    const bool c = cm[x - k] != 0;
-                    lp = c ? pos[x - k] : lp;
-                    lv = c ? val[x - k] : lv;
-                }
-#pragma GCC unroll 8
-                for (int k = kReach - 1; k >= 0; --k) {
-                    const bool c = cm[x + k] != 0;
-                    rp = c ? pos[x + k] : rp;
-                    rv = c ? val[x + k] : rv;
-                }
-                out[x] = interpolate(static_cast<float>(x), static_cast<float>(code[x]), mask[x] != 0, lp, lv, rp,
-                                     rv);
-            }
-            // The row's ends through the scans' rule, pixel by pixel.
-            for (int x = 0; x < kReach; ++x) {
-                interpolateEnd(code, mask, pos, val, change, n, x, out);
-                interpolateEnd(code, mask, pos, val, change, n, n - 1 - x, out);
-            }
-            return;
-        }
+    if (n > 9) {
+        if (shortRuns<2>(change, n)) return interpolateShort<2>(code, mask, pos, val, change, n, last, out);
+        if (shortRuns<4>(change, n)) return interpolateShort<4>(code, mask, pos, val, change, n, last, out);
     }
     // Selects by mask arithmetic: a data-dependent branch here would mispredict at every edge.
     int l = n - 1;
