@@ -1,5 +1,7 @@
 #include "core/codec/phase_shift_3_unwrap.h"
 
+#include "core/codec/avx2_math.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -143,9 +145,79 @@ SL_SIMD_DISPATCH(void, finish,
                  (const float* __restrict U, const uchar* __restrict st, int n, float k, float p,
                   float* __restrict coord, uchar* __restrict mask),
                  (U, st, n, k, p, coord, mask))
-SL_SIMD_DISPATCH(void, qualityLevelRow,
-                 (SL_QROW_ARGS, float t0, float t1, float t2, uchar* __restrict st, int8_t* __restrict jump),
-                 (SL_QROW_CALL, t0, t1, t2, st, jump))
+#if defined(SL_HAVE_AVX2_KERNELS)
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=fast")
+namespace {
+// 8 validity bytes as float lane masks.
+__attribute__((target("avx2,fma"), always_inline)) inline __m256 valid8(const uchar* p) {
+    const __m128i b = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p));
+    return _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_cvtepu8_epi32(b), _mm256_setzero_si256()));
+}
+// wrapHalf, 8 lanes (the same magic-number rounding).
+__attribute__((target("avx2,fma"), always_inline)) inline __m256 wrapHalf8(__m256 d) {
+    const __m256 magic = _mm256_set1_ps(12582912.f);
+    return _mm256_sub_ps(d, _mm256_sub_ps(_mm256_add_ps(d, magic), magic));
+}
+// 8 int32 lanes in [−128, 127] as bytes.
+__attribute__((target("avx2,fma"), always_inline)) inline void storeBytes8(__m256i v, void* out) {
+    const __m128i w16 = _mm_packs_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_packs_epi16(w16, w16));
+}
+}  // namespace
+// qualityLevelRowBody in AVX2, one pass, 8 pixels per step: the validity bytes become lane masks
+// once, and state and jump are packed straight to bytes. The same arithmetic as the body.
+__attribute__((target("avx2,fma"))) void qualityLevelRowAvx2(SL_QROW_ARGS, float t0, float t1, float t2,
+                                                             uchar* __restrict st, int8_t* __restrict jump) {
+    const __m256 S = _mm256_set1_ps(s);
+    const __m256 absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    const __m256 minus1 = _mm256_set1_ps(-1.f), half = _mm256_set1_ps(0.5f), nhalf = _mm256_set1_ps(-0.5f);
+    const __m256 T0 = _mm256_set1_ps(t0), T1 = _mm256_set1_ps(t1), T2 = _mm256_set1_ps(t2);
+    const __m256i masked = _mm256_set1_epi32(kMasked);
+    int x = 1;
+    for (; x + 8 <= w - 1; x += 8) {
+        const __m256 p = _mm256_loadu_ps(cr + x);
+        const __m256 dl0 = _mm256_mul_ps(_mm256_sub_ps(p, _mm256_loadu_ps(cr + x - 1)), S);
+        const __m256 sl = wrapHalf8(dl0);
+        const __m256 sr = wrapHalf8(_mm256_mul_ps(_mm256_sub_ps(p, _mm256_loadu_ps(cr + x + 1)), S));
+        const __m256 su = wrapHalf8(_mm256_mul_ps(_mm256_sub_ps(p, _mm256_loadu_ps(up + x)), S));
+        const __m256 sd = wrapHalf8(_mm256_mul_ps(_mm256_sub_ps(p, _mm256_loadu_ps(dn + x)), S));
+        const __m256 dl = _mm256_blendv_ps(minus1, _mm256_and_ps(sl, absMask), valid8(v + x - 1));
+        const __m256 dr = _mm256_blendv_ps(minus1, _mm256_and_ps(sr, absMask), valid8(v + x + 1));
+        const __m256 du = _mm256_blendv_ps(minus1, _mm256_and_ps(su, absMask), valid8(vu + x));
+        const __m256 dd = _mm256_blendv_ps(minus1, _mm256_and_ps(sd, absMask), valid8(vd + x));
+        const __m256 worst = _mm256_max_ps(_mm256_max_ps(dl, dr), _mm256_max_ps(du, dd));
+        const __m256 qq = _mm256_blendv_ps(worst, half, _mm256_cmp_ps(worst, _mm256_setzero_ps(), _CMP_LT_OQ));
+        const __m256 vc = valid8(v + x);
+        const __m256 qv = _mm256_blendv_ps(half, qq, vc);
+        _mm256_storeu_ps(q + x, qv);
+        _mm256_storeu_ps(dh + x, sl);
+        _mm256_storeu_ps(dv + x, su);
+        // Level: q above none, one, two or all three thresholds (each compare is −1).
+        const __m256i above = _mm256_add_epi32(
+            _mm256_add_epi32(_mm256_castps_si256(_mm256_cmp_ps(qv, T0, _CMP_GT_OQ)),
+                             _mm256_castps_si256(_mm256_cmp_ps(qv, T1, _CMP_GT_OQ))),
+            _mm256_castps_si256(_mm256_cmp_ps(qv, T2, _CMP_GT_OQ)));
+        const __m256i level = _mm256_sub_epi32(_mm256_setzero_si256(), above);
+        storeBytes8(_mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(masked), _mm256_castsi256_ps(level), vc)),
+                st + x);
+        // jump = (d > ½) − (d < −½) = [d < −½ mask] − [d > ½ mask]
+        storeBytes8(_mm256_sub_epi32(_mm256_castps_si256(_mm256_cmp_ps(dl0, nhalf, _CMP_LT_OQ)),
+                                 _mm256_castps_si256(_mm256_cmp_ps(dl0, half, _CMP_GT_OQ))),
+                jump + x);
+    }
+    if (x < w - 1) {
+        const int o = x - 1;  // the body covers its pixels 1 .. w' − 2
+        qualityLevelRowBody(cr + o, up + o, dn + o, v + o, vu + o, vd + o, w - o, s, q + o, dh + o, dv + o, t0, t1,
+                            t2, st + o, jump + o);
+    }
+}
+#pragma GCC pop_options
+#endif
+SL_SIMD_DISPATCH_HAND_AVX2(void, qualityLevelRow,
+                           (SL_QROW_ARGS, float t0, float t1, float t2, uchar* __restrict st,
+                            int8_t* __restrict jump),
+                           (SL_QROW_CALL, t0, t1, t2, st, jump))
 
 // One level of the fill (pointers by value, so the compiler keeps them in registers).
 struct FillLevel {
