@@ -31,7 +31,8 @@ SL_AVX2_INLINE __m256 sqrt8(__m256 x) {
     return _mm256_mul_ps(xr, _mm256_fnmadd_ps(_mm256_mul_ps(_mm256_set1_ps(0.5f), xr), r, _mm256_set1_ps(1.5f)));
 }
 
-// atan2(y, x) in [0, 2π): the polynomial of kernels::atan2p (same accuracy), with the octant
+// atan2(y, x) in [0, 2π) (atan2p8, or atan2p8n for several blocks at once): the polynomial of
+// kernels::atan2p (same accuracy), with the octant
 // arithmetic done on sign bits instead of compare-and-blend chains. It evaluates
 // π + atan2(−y, −x): with r0 = atan(min/max) ∈ [0, π/4], atan2(−y, −x) = ±(off ± r0), where the
 // inner sign and offset depend only on the octant, and a sign flip distributes over the sum, so
@@ -39,36 +40,62 @@ SL_AVX2_INLINE __m256 sqrt8(__m256 x) {
 // version costs about 21 cycles per 8 pixels on Zen 2, this one 15. The value 2π (y = −0 with
 // x > 0, or round-off next to it) is returned as the largest float below 2π.
 // kCoarse: the polynomial of pstools::atan2pCoarse instead (error < 5e-3 rad).
-template <bool kCoarse = false>
-SL_AVX2_INLINE __m256 atan2p8(__m256 y, __m256 x) {
+// U independent 8-pixel blocks with every statement issued for all of them in turn: one block's
+// chain is ~60 cycles deep, and interleaving lets the out-of-order core fill the gaps.
+template <int U, bool kCoarse = false>
+SL_AVX2_INLINE void atan2p8n(const __m256* y, const __m256* x, __m256* out) {
     const __m256 sgn = _mm256_set1_ps(-0.0f);
-    const __m256 ax = _mm256_andnot_ps(sgn, x), ay = _mm256_andnot_ps(sgn, y);
-    const __m256 mx = _mm256_max_ps(_mm256_max_ps(ax, ay), _mm256_set1_ps(1e-30f));
-    const __m256 t = _mm256_div_ps(_mm256_min_ps(ax, ay), mx);
-    __m256 r0;
+    __m256 ax[U], ay[U], t[U], r0[U];
+#pragma GCC unroll 4
+    for (int j = 0; j < U; ++j) ax[j] = _mm256_andnot_ps(sgn, x[j]), ay[j] = _mm256_andnot_ps(sgn, y[j]);
+#pragma GCC unroll 4
+    for (int j = 0; j < U; ++j)
+        t[j] = _mm256_div_ps(_mm256_min_ps(ax[j], ay[j]),
+                             _mm256_max_ps(_mm256_max_ps(ax[j], ay[j]), _mm256_set1_ps(1e-30f)));
     if (kCoarse) {
         // t·(π/4 + 0.2733·(1 − t))
-        r0 = _mm256_mul_ps(t, _mm256_fnmadd_ps(_mm256_set1_ps(0.2733f), t, _mm256_set1_ps(0.78539816f + 0.2733f)));
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j)
+            r0[j] = _mm256_mul_ps(t[j], _mm256_fnmadd_ps(_mm256_set1_ps(0.2733f), t[j],
+                                                         _mm256_set1_ps(0.78539816f + 0.2733f)));
     } else {
-        const __m256 s = _mm256_mul_ps(t, t);
-        __m256 p = _mm256_fmadd_ps(_mm256_set1_ps(-0.0117212f), s, _mm256_set1_ps(0.05265332f));
-        p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(-0.11643287f));
-        p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(0.19354346f));
-        p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(-0.33262347f));
-        p = _mm256_fmadd_ps(p, s, _mm256_set1_ps(0.99997726f));
-        r0 = _mm256_mul_ps(p, t);
+        __m256 s[U], p[U];
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) s[j] = _mm256_mul_ps(t[j], t[j]);
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) p[j] = _mm256_fmadd_ps(_mm256_set1_ps(-0.0117212f), s[j], _mm256_set1_ps(0.05265332f));
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) p[j] = _mm256_fmadd_ps(p[j], s[j], _mm256_set1_ps(-0.11643287f));
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) p[j] = _mm256_fmadd_ps(p[j], s[j], _mm256_set1_ps(0.19354346f));
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) p[j] = _mm256_fmadd_ps(p[j], s[j], _mm256_set1_ps(-0.33262347f));
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) p[j] = _mm256_fmadd_ps(p[j], s[j], _mm256_set1_ps(0.99997726f));
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) r0[j] = _mm256_mul_ps(p[j], t[j]);
     }
     // Octant of (−y, −x): |y| > |x| gives π/2 − r0; −x < 0 (x > 0) gives π − (that); the sign
     // of −y is applied last; then + π.
-    const __m256 swap = _mm256_cmp_ps(ay, ax, _CMP_GT_OQ);
-    const __m256 xpos = _mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_GT_OQ);
-    const __m256 sx = _mm256_and_ps(xpos, sgn), sy = _mm256_andnot_ps(y, sgn);
-    const __m256 flip = _mm256_xor_ps(_mm256_xor_ps(_mm256_and_ps(swap, sgn), sx), sy);
-    __m256 off = _mm256_xor_ps(_mm256_and_ps(swap, _mm256_set1_ps(1.57079632679f)), sx);
-    off = _mm256_add_ps(off, _mm256_and_ps(xpos, _mm256_set1_ps(kernels::kPi)));
-    off = _mm256_add_ps(_mm256_xor_ps(off, sy), _mm256_set1_ps(kernels::kPi));
-    const __m256 r = _mm256_add_ps(_mm256_xor_ps(r0, flip), off);
-    return _mm256_min_ps(r, _mm256_set1_ps(6.28318501f));  // largest float below 2π
+#pragma GCC unroll 4
+    for (int j = 0; j < U; ++j) {
+        const __m256 swap = _mm256_cmp_ps(ay[j], ax[j], _CMP_GT_OQ);
+        const __m256 xpos = _mm256_cmp_ps(x[j], _mm256_setzero_ps(), _CMP_GT_OQ);
+        const __m256 sx = _mm256_and_ps(xpos, sgn), sy = _mm256_andnot_ps(y[j], sgn);
+        const __m256 flip = _mm256_xor_ps(_mm256_xor_ps(_mm256_and_ps(swap, sgn), sx), sy);
+        __m256 off = _mm256_xor_ps(_mm256_and_ps(swap, _mm256_set1_ps(1.57079632679f)), sx);
+        off = _mm256_add_ps(off, _mm256_and_ps(xpos, _mm256_set1_ps(kernels::kPi)));
+        off = _mm256_add_ps(_mm256_xor_ps(off, sy), _mm256_set1_ps(kernels::kPi));
+        const __m256 r = _mm256_add_ps(_mm256_xor_ps(r0[j], flip), off);
+        out[j] = _mm256_min_ps(r, _mm256_set1_ps(6.28318501f));  // largest float below 2π
+    }
+}
+
+template <bool kCoarse = false>
+SL_AVX2_INLINE __m256 atan2p8(__m256 y, __m256 x) {
+    __m256 r;
+    atan2p8n<1, kCoarse>(&y, &x, &r);
+    return r;
 }
 
 // Eight bytes: 255 where the float compare mask is set, else 0.

@@ -213,6 +213,37 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const*
     }
     const __m256 ampScale = _mm256_set1_ps(w.ampScale);
     int i = 0;
+    // U 8-pixel blocks at a time, statements interleaved (see avx2::atan2p8n).
+    constexpr int U = 4;
+    for (; i + 8 * U <= n; i += 8 * U) {
+        __m256 S[U], C[U], A[U], ph[U];
+#pragma GCC unroll 16
+        for (int k = 0; k < N; ++k) {
+#pragma GCC unroll 4
+            for (int j = 0; j < U; ++j) {
+                const __m256 v = avx2::load8(r[k] + i + 8 * j);
+                if (k == 0) {
+                    S[j] = _mm256_mul_ps(sw[k], v);
+                    C[j] = _mm256_mul_ps(cw[k], v);
+                    if (kMean) A[j] = _mm256_mul_ps(aw[k], v);
+                } else {
+                    S[j] = _mm256_fmadd_ps(sw[k], v, S[j]);
+                    C[j] = _mm256_fmadd_ps(cw[k], v, C[j]);
+                    if (kMean) A[j] = _mm256_fmadd_ps(aw[k], v, A[j]);
+                }
+            }
+        }
+        avx2::atan2p8n<U>(S, C, ph);
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            _mm256_storeu_ps(phase + i + 8 * j, ph[j]);
+            if (kAmp)
+                _mm256_storeu_ps(amp + i + 8 * j,
+                                 _mm256_mul_ps(ampScale, _mm256_sqrt_ps(_mm256_fmadd_ps(
+                                                             S[j], S[j], _mm256_mul_ps(C[j], C[j])))));
+            if (kMean) _mm256_storeu_ps(mean + i + 8 * j, A[j]);
+        }
+    }
     for (; i + 8 <= n; i += 8) {
         __m256 S[kAcc], C[kAcc], A[kAcc];
 #pragma GCC unroll 16
