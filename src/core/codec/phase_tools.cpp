@@ -68,29 +68,40 @@ __attribute__((target("avx2,fma"))) void phaseCue3RowAvx2(const uchar* f0, const
     const __m256 maxR = _mm256_set1_ps(maxResidual), edge = _mm256_set1_ps(scale * kTwoPi * periods - 0.5f);
     const __m256 half = _mm256_set1_ps(0.5f), absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
     int x = 0;
-    for (; x + 8 <= n; x += 8) {
-        const __m256 i0 = avx2::load8(f0 + x), i1 = avx2::load8(f1 + x), i2 = avx2::load8(f2 + x);
-        const __m256 a = _mm256_sub_ps(_mm256_fmsub_ps(two, i0, i1), i2);
-        const __m256 b = _mm256_mul_ps(sq3, _mm256_sub_ps(i1, i2));
-        const __m256 phiF = avx2::atan2p8(b, a);
-        const __m256 mag = _mm256_sqrt_ps(_mm256_fmadd_ps(a, a, _mm256_mul_ps(b, b)));
-        const __m256 j0 = avx2::load8(c0 + x), j1 = avx2::load8(c1 + x), j2 = avx2::load8(c2 + x);
-        const __m256 phiC = avx2::atan2p8<true>(_mm256_mul_ps(sq3, _mm256_sub_ps(j1, j2)),
-                                                _mm256_sub_ps(_mm256_fmsub_ps(two, j0, j1), j2));
-        const __m256 est = _mm256_mul_ps(_mm256_fmsub_ps(P, phiC, phiF), invTwoPi);
-        // round(est) by truncation of a positive argument, as the scalar body
-        const __m256 pRound = _mm256_sub_ps(
-            _mm256_cvtepi32_ps(_mm256_cvttps_epi32(_mm256_add_ps(_mm256_add_ps(est, half), P))), P);
-        const __m256 residual = _mm256_and_ps(absMask, _mm256_mul_ps(_mm256_sub_ps(est, pRound), twoPi));
-        const __m256 wrap = _mm256_cmp_ps(pRound, P, _CMP_GE_OQ);
-        const __m256 pIdx = _mm256_sub_ps(pRound, _mm256_and_ps(wrap, P));
-        const __m256 c = _mm256_mul_ps(_mm256_fmadd_ps(twoPi, pIdx, phiF), sc);
-        _mm256_storeu_ps(coord + x, c);
-        __m256 ok = _mm256_and_ps(_mm256_cmp_ps(mag, minS, _CMP_GT_OQ), _mm256_cmp_ps(residual, maxR, _CMP_LT_OQ));
-        ok = _mm256_and_ps(ok, _mm256_cmp_ps(pIdx, _mm256_setzero_ps(), _CMP_GE_OQ));
-        ok = _mm256_and_ps(ok, _mm256_cmp_ps(c, edge, _CMP_LT_OQ));
-        avx2::storeMask8(mask + x, ok);
-        avx2::storeSat8(shading + x, mag);
+    constexpr int U = 4;  // 8-pixel blocks per step, statements interleaved (avx2::atan2p8n)
+    for (; x + 8 * U <= n; x += 8 * U) {
+        __m256 a[U], b[U], ac[U], bc[U], phiF[U], phiC[U];
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const int o = x + 8 * j;
+            const __m256 i0 = avx2::load8(f0 + o), i1 = avx2::load8(f1 + o), i2 = avx2::load8(f2 + o);
+            a[j] = _mm256_sub_ps(_mm256_fmsub_ps(two, i0, i1), i2);
+            b[j] = _mm256_mul_ps(sq3, _mm256_sub_ps(i1, i2));
+            const __m256 j0 = avx2::load8(c0 + o), j1 = avx2::load8(c1 + o), j2 = avx2::load8(c2 + o);
+            ac[j] = _mm256_sub_ps(_mm256_fmsub_ps(two, j0, j1), j2);
+            bc[j] = _mm256_mul_ps(sq3, _mm256_sub_ps(j1, j2));
+        }
+        avx2::atan2p8n<U>(b, a, phiF);
+        avx2::atan2p8n<U, true>(bc, ac, phiC);
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const int o = x + 8 * j;
+            const __m256 mag = _mm256_sqrt_ps(_mm256_fmadd_ps(a[j], a[j], _mm256_mul_ps(b[j], b[j])));
+            const __m256 est = _mm256_mul_ps(_mm256_fmsub_ps(P, phiC[j], phiF[j]), invTwoPi);
+            // round(est) by truncation of a positive argument, as the scalar body
+            const __m256 pRound = _mm256_sub_ps(
+                _mm256_cvtepi32_ps(_mm256_cvttps_epi32(_mm256_add_ps(_mm256_add_ps(est, half), P))), P);
+            const __m256 residual = _mm256_and_ps(absMask, _mm256_mul_ps(_mm256_sub_ps(est, pRound), twoPi));
+            const __m256 wrap = _mm256_cmp_ps(pRound, P, _CMP_GE_OQ);
+            const __m256 pIdx = _mm256_sub_ps(pRound, _mm256_and_ps(wrap, P));
+            const __m256 c = _mm256_mul_ps(_mm256_fmadd_ps(twoPi, pIdx, phiF[j]), sc);
+            _mm256_storeu_ps(coord + o, c);
+            __m256 ok = _mm256_and_ps(_mm256_cmp_ps(mag, minS, _CMP_GT_OQ), _mm256_cmp_ps(residual, maxR, _CMP_LT_OQ));
+            ok = _mm256_and_ps(ok, _mm256_cmp_ps(pIdx, _mm256_setzero_ps(), _CMP_GE_OQ));
+            ok = _mm256_and_ps(ok, _mm256_cmp_ps(c, edge, _CMP_LT_OQ));
+            avx2::storeMask8(mask + o, ok);
+            avx2::storeSat8(shading + o, mag);
+        }
     }
     if (x < n)
         phaseCue3RowBody(f0 + x, f1 + x, f2 + x, c0 + x, c1 + x, c2 + x, n - x, periods, scale, minShading,
@@ -130,15 +141,26 @@ __attribute__((target("avx2,fma"))) void phase3RowAvx2(const uchar* f0, const uc
     const __m256 sc = _mm256_set1_ps(scale), minS = _mm256_set1_ps(minShading);
     const __m256 edge = _mm256_set1_ps(scale * kTwoPi - 0.5f);
     int x = 0;
-    for (; x + 8 <= n; x += 8) {
-        const __m256 i0 = avx2::load8(f0 + x), i1 = avx2::load8(f1 + x), i2 = avx2::load8(f2 + x);
-        const __m256 a = _mm256_sub_ps(_mm256_fmsub_ps(two, i0, i1), i2);
-        const __m256 b = _mm256_mul_ps(sq3, _mm256_sub_ps(i1, i2));
-        const __m256 mag = _mm256_sqrt_ps(_mm256_fmadd_ps(a, a, _mm256_mul_ps(b, b)));
-        const __m256 c = _mm256_mul_ps(avx2::atan2p8(b, a), sc);
-        _mm256_storeu_ps(coord + x, c);
-        avx2::storeMask8(mask + x, _mm256_and_ps(_mm256_cmp_ps(mag, minS, _CMP_GT_OQ), _mm256_cmp_ps(c, edge, _CMP_LT_OQ)));
-        avx2::storeSat8(shading + x, mag);
+    constexpr int U = 4;  // 8-pixel blocks per step, statements interleaved (avx2::atan2p8n)
+    for (; x + 8 * U <= n; x += 8 * U) {
+        __m256 a[U], b[U], ph[U];
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const int o = x + 8 * j;
+            const __m256 i0 = avx2::load8(f0 + o), i1 = avx2::load8(f1 + o), i2 = avx2::load8(f2 + o);
+            a[j] = _mm256_sub_ps(_mm256_fmsub_ps(two, i0, i1), i2);
+            b[j] = _mm256_mul_ps(sq3, _mm256_sub_ps(i1, i2));
+        }
+        avx2::atan2p8n<U>(b, a, ph);
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const int o = x + 8 * j;
+            const __m256 mag = _mm256_sqrt_ps(_mm256_fmadd_ps(a[j], a[j], _mm256_mul_ps(b[j], b[j])));
+            const __m256 c = _mm256_mul_ps(ph[j], sc);
+            _mm256_storeu_ps(coord + o, c);
+            avx2::storeMask8(mask + o, _mm256_and_ps(_mm256_cmp_ps(mag, minS, _CMP_GT_OQ), _mm256_cmp_ps(c, edge, _CMP_LT_OQ)));
+            avx2::storeSat8(shading + o, mag);
+        }
     }
     if (x < n) phase3RowBody(f0 + x, f1 + x, f2 + x, n - x, scale, minShading, coord + x, mask + x, shading + x);
 }
