@@ -392,27 +392,39 @@ __attribute__((target("avx2,fma"))) void blockRowAvx2(const uchar* const* I, int
     const __m256 is3 = _mm256_set1_ps(kInvSqrt3), third = _mm256_set1_ps(1.f / 3), two = _mm256_set1_ps(2.f);
     const __m256 negInv2Pi = _mm256_set1_ps(-kInvTwoPi), cs = _mm256_set1_ps(cueScale);
     int x = 0;
-    for (; x + 8 <= n; x += 8) {
-        __m128i b[6];
-        __m256 f[6];
-        for (int k = 0; k < 6; ++k) {
-            b[k] = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(I[k] + x));
-            f[k] = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(b[k]));
+    constexpr int U = 4;  // 8-pixel blocks per step, statements interleaved (avx2::atan2p8n)
+    for (; x + 8 * U <= n; x += 8 * U) {
+        __m256 S[U], C[U], Sc[U], Cc[U], ph[U], phc[U];
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const int o = x + 8 * j;
+            __m128i b[6];
+            __m256 f[6];
+            for (int k = 0; k < 6; ++k) {
+                b[k] = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(I[k] + o));
+                f[k] = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(b[k]));
+            }
+            const __m128i pk = _mm_max_epu8(_mm_max_epu8(_mm_max_epu8(b[0], b[1]), _mm_max_epu8(b[2], b[3])),
+                                            _mm_max_epu8(b[4], b[5]));
+            _mm256_storeu_ps(peak + o, _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(pk)));
+            S[j] = _mm256_mul_ps(is3, _mm256_sub_ps(f[1], f[2]));
+            C[j] = _mm256_mul_ps(_mm256_sub_ps(_mm256_fmsub_ps(two, f[0], f[1]), f[2]), third);
+            Sc[j] = _mm256_mul_ps(is3, _mm256_sub_ps(f[4], f[5]));
+            Cc[j] = _mm256_mul_ps(_mm256_sub_ps(_mm256_fmsub_ps(two, f[3], f[4]), f[5]), third);
+            const __m256 sf = _mm256_add_ps(_mm256_add_ps(f[0], f[1]), f[2]);
+            const __m256 sc = _mm256_add_ps(_mm256_add_ps(f[3], f[4]), f[5]);
+            _mm256_storeu_ps(dm + o, _mm256_mul_ps(_mm256_sub_ps(sf, sc), third));
         }
-        const __m128i pk = _mm_max_epu8(_mm_max_epu8(_mm_max_epu8(b[0], b[1]), _mm_max_epu8(b[2], b[3])),
-                                        _mm_max_epu8(b[4], b[5]));
-        _mm256_storeu_ps(peak + x, _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(pk)));
-        const __m256 S = _mm256_mul_ps(is3, _mm256_sub_ps(f[1], f[2]));
-        const __m256 C = _mm256_mul_ps(_mm256_sub_ps(_mm256_fmsub_ps(two, f[0], f[1]), f[2]), third);
-        const __m256 Sc = _mm256_mul_ps(is3, _mm256_sub_ps(f[4], f[5]));
-        const __m256 Cc = _mm256_mul_ps(_mm256_sub_ps(_mm256_fmsub_ps(two, f[3], f[4]), f[5]), third);
-        _mm256_storeu_ps(P + x, _mm256_mul_ps(avx2::atan2p8(S, C), negInv2Pi));
-        _mm256_storeu_ps(cue + x, _mm256_mul_ps(avx2::atan2p8(Sc, Cc), cs));
-        _mm256_storeu_ps(B + x, _mm256_sqrt_ps(_mm256_fmadd_ps(S, S, _mm256_mul_ps(C, C))));
-        _mm256_storeu_ps(Bc + x, _mm256_sqrt_ps(_mm256_fmadd_ps(Sc, Sc, _mm256_mul_ps(Cc, Cc))));
-        const __m256 sf = _mm256_add_ps(_mm256_add_ps(f[0], f[1]), f[2]);
-        const __m256 sc = _mm256_add_ps(_mm256_add_ps(f[3], f[4]), f[5]);
-        _mm256_storeu_ps(dm + x, _mm256_mul_ps(_mm256_sub_ps(sf, sc), third));
+        avx2::atan2p8n<U>(S, C, ph);
+        avx2::atan2p8n<U>(Sc, Cc, phc);
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const int o = x + 8 * j;
+            _mm256_storeu_ps(P + o, _mm256_mul_ps(ph[j], negInv2Pi));
+            _mm256_storeu_ps(cue + o, _mm256_mul_ps(phc[j], cs));
+            _mm256_storeu_ps(B + o, _mm256_sqrt_ps(_mm256_fmadd_ps(S[j], S[j], _mm256_mul_ps(C[j], C[j]))));
+            _mm256_storeu_ps(Bc + o, _mm256_sqrt_ps(_mm256_fmadd_ps(Sc[j], Sc[j], _mm256_mul_ps(Cc[j], Cc[j]))));
+        }
     }
     if (x < n) {
         const uchar* tail[6];
