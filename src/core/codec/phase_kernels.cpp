@@ -392,23 +392,37 @@ __attribute__((target("avx2,fma"))) static void unwrapFinishRowAvx2(const float*
     const __m256 sc = _mm256_set1_ps(shadingScale);
     const __m128i full = _mm_set1_epi8(static_cast<char>(0xff));
     int i = 0;
-    for (; i + 8 <= n; i += 8) {
-        const __m256 f = _mm256_mul_ps(_mm256_loadu_ps(phase + i), inv2pi);
-        __m256 ok, c;
+    constexpr int U = 4;  // 8-pixel blocks per step, statements interleaved
+    for (; i + 8 * U <= n; i += 8 * U) {
+        __m256 f[U], ok[U], c[U], b[U];
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) f[j] = _mm256_mul_ps(_mm256_loadu_ps(phase + i + 8 * j), inv2pi);
         if (coarse) {
-            c = unwrap8(f, _mm256_loadu_ps(coarse + i), invP, P, fk, ok);
+#pragma GCC unroll 4
+            for (int j = 0; j < U; ++j) c[j] = unwrap8(f[j], _mm256_loadu_ps(coarse + i + 8 * j), invP, P, fk, ok[j]);
         } else {
-            c = _mm256_mul_ps(f, P);
-            ok = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
+#pragma GCC unroll 4
+            for (int j = 0; j < U; ++j) {
+                c[j] = _mm256_mul_ps(f[j], P);
+                ok[j] = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
+            }
         }
-        const __m256 b = _mm256_loadu_ps(amp + i);
-        ok = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(b, minA, _CMP_GT_OQ), _mm256_cmp_ps(c, edge, _CMP_LT_OQ)));
-        _mm256_storeu_ps(coord + i, c);
-        // maxSample < 255
-        const __m128i unclipped = _mm_andnot_si128(
-            _mm_cmpeq_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(maxSample + i)), full), full);
-        andMask8(mask + i, ok, unclipped);
-        avx2::storeSat8(shading + i, _mm256_max_ps(_mm256_mul_ps(b, sc), _mm256_setzero_ps()));
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            b[j] = _mm256_loadu_ps(amp + i + 8 * j);
+            ok[j] = _mm256_and_ps(ok[j], _mm256_and_ps(_mm256_cmp_ps(b[j], minA, _CMP_GT_OQ),
+                                                       _mm256_cmp_ps(c[j], edge, _CMP_LT_OQ)));
+            _mm256_storeu_ps(coord + i + 8 * j, c[j]);
+        }
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const int o = i + 8 * j;
+            // maxSample < 255
+            const __m128i unclipped = _mm_andnot_si128(
+                _mm_cmpeq_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(maxSample + o)), full), full);
+            andMask8(mask + o, ok[j], unclipped);
+            avx2::storeSat8(shading + o, _mm256_max_ps(_mm256_mul_ps(b[j], sc), _mm256_setzero_ps()));
+        }
     }
     if (i < n)
         unwrapFinishRowBody(phase + i, coarse ? coarse + i : nullptr, period, maxK, amp + i, minAmp, shadingScale,
