@@ -116,41 +116,52 @@ using avx2::sqrt8;
 __attribute__((target("avx2,fma"))) void modulatedPass1Avx2(SL_MOD_PASS1_ARGS) {
     const __m256 half = _mm256_set1_ps(0.5f), hs3 = _mm256_set1_ps(kHalfSqrt3);
     const __m256 twoThirds = _mm256_set1_ps(2.0f / 3.0f), third = _mm256_set1_ps(1.0f / 3.0f);
+    const __m128i all = _mm_set1_epi8(static_cast<char>(0xff));
     int i = i0;
-    for (; i + 8 <= n; i += 8) {
-        __m256 D[3], E[3];
-        __m128i mx = _mm_setzero_si128();
-        for (int j = 0; j < 3; ++j) {
-            const uchar *pa = g[3 * j] + i, *pb = g[3 * j + 1] + i, *pe = g[3 * j + 2] + i;
-            mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(pa)));
-            mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(pb)));
-            mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(pe)));
-            const __m256 a = load8(pa), b = load8(pb), e = load8(pe);
-            const __m256 be = _mm256_add_ps(b, e);
-            const __m256 r = _mm256_fnmadd_ps(half, be, a);
-            const __m256 q = _mm256_mul_ps(hs3, _mm256_sub_ps(b, e));
-            D[j] = sqrt8(_mm256_fmadd_ps(r, r, _mm256_mul_ps(q, q)));
-            E[j] = _mm256_add_ps(D[j], _mm256_add_ps(a, be));
+    constexpr int U = 2;  // 8-pixel blocks per step; the atan2s interleaved (avx2::atan2p8n)
+    for (; i + 8 * U <= n; i += 8 * U) {
+        __m256 sE[U], cE[U], sC[U], cC[U], ph[U], cph[U];
+#pragma GCC unroll 2
+        for (int u = 0; u < U; ++u) {
+            const int o = i + 8 * u;
+            __m256 D[3], E[3];
+            __m128i mx = _mm_setzero_si128();
+            for (int j = 0; j < 3; ++j) {
+                const uchar *pa = g[3 * j] + o, *pb = g[3 * j + 1] + o, *pe = g[3 * j + 2] + o;
+                mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(pa)));
+                mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(pb)));
+                mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(pe)));
+                const __m256 a = load8(pa), b = load8(pb), e = load8(pe);
+                const __m256 be = _mm256_add_ps(b, e);
+                const __m256 r = _mm256_fnmadd_ps(half, be, a);
+                const __m256 q = _mm256_mul_ps(hs3, _mm256_sub_ps(b, e));
+                D[j] = sqrt8(_mm256_fmadd_ps(r, r, _mm256_mul_ps(q, q)));
+                E[j] = _mm256_add_ps(D[j], _mm256_add_ps(a, be));
+            }
+            const __m256 cD = _mm256_fnmadd_ps(half, _mm256_add_ps(D[1], D[2]), D[0]);
+            const __m256 sD = _mm256_mul_ps(hs3, _mm256_sub_ps(D[1], D[2]));
+            const __m256 B = _mm256_mul_ps(twoThirds, sqrt8(_mm256_fmadd_ps(cD, cD, _mm256_mul_ps(sD, sD))));
+            _mm256_storeu_ps(amp + o, B);
+            _mm256_storeu_ps(dmean + o, _mm256_mul_ps(third, _mm256_add_ps(D[0], _mm256_add_ps(D[1], D[2]))));
+            avx2::storeSat8(shade + o, B);
+            cE[u] = _mm256_fnmadd_ps(half, _mm256_add_ps(E[1], E[2]), E[0]);
+            sE[u] = _mm256_mul_ps(hs3, _mm256_sub_ps(E[1], E[2]));
+            const __m256 k0 = load8(cue[0] + o), k1 = load8(cue[1] + o), k2 = load8(cue[2] + o);
+            mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(cue[0] + o)));
+            mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(cue[1] + o)));
+            mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(cue[2] + o)));
+            cC[u] = _mm256_fnmadd_ps(half, _mm256_add_ps(k1, k2), k0);
+            sC[u] = _mm256_mul_ps(hs3, _mm256_sub_ps(k1, k2));
+            _mm_storel_epi64(reinterpret_cast<__m128i*>(clip + o),
+                             _mm_and_si128(_mm_cmpeq_epi8(mx, all), _mm_set1_epi8(1)));
         }
-        const __m256 cD = _mm256_fnmadd_ps(half, _mm256_add_ps(D[1], D[2]), D[0]);
-        const __m256 sD = _mm256_mul_ps(hs3, _mm256_sub_ps(D[1], D[2]));
-        const __m256 B = _mm256_mul_ps(twoThirds, sqrt8(_mm256_fmadd_ps(cD, cD, _mm256_mul_ps(sD, sD))));
-        _mm256_storeu_ps(amp + i, B);
-        _mm256_storeu_ps(dmean + i, _mm256_mul_ps(third, _mm256_add_ps(D[0], _mm256_add_ps(D[1], D[2]))));
-        const __m256 cE = _mm256_fnmadd_ps(half, _mm256_add_ps(E[1], E[2]), E[0]);
-        const __m256 sE = _mm256_mul_ps(hs3, _mm256_sub_ps(E[1], E[2]));
-        _mm256_storeu_ps(phase + i, atan2p8(sE, cE));
-        const __m256 k0 = load8(cue[0] + i), k1 = load8(cue[1] + i), k2 = load8(cue[2] + i);
-        mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(cue[0] + i)));
-        mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(cue[1] + i)));
-        mx = _mm_max_epu8(mx, _mm_loadl_epi64(reinterpret_cast<const __m128i*>(cue[2] + i)));
-        const __m256 cC = _mm256_fnmadd_ps(half, _mm256_add_ps(k1, k2), k0);
-        const __m256 sC = _mm256_mul_ps(hs3, _mm256_sub_ps(k1, k2));
-        _mm256_storeu_ps(cphase + i, atan2p8(sC, cC));
-        const __m128i all = _mm_set1_epi8(static_cast<char>(0xff));
-        _mm_storel_epi64(reinterpret_cast<__m128i*>(clip + i),
-                         _mm_and_si128(_mm_cmpeq_epi8(mx, all), _mm_set1_epi8(1)));
-        avx2::storeSat8(shade + i, B);
+        avx2::atan2p8n<U>(sE, cE, ph);
+        avx2::atan2p8n<U>(sC, cC, cph);
+#pragma GCC unroll 2
+        for (int u = 0; u < U; ++u) {
+            _mm256_storeu_ps(phase + i + 8 * u, ph[u]);
+            _mm256_storeu_ps(cphase + i + 8 * u, cph[u]);
+        }
     }
     if (i < n) modulatedPass1Body(g, cue, i, n, phase, amp, dmean, cphase, clip, shade);
 }
