@@ -334,37 +334,58 @@ __attribute__((target("avx2,fma"))) void chooseAvx2 SL_CHOOSE_ARGS {
     const __m256 maxBest = _mm256_set1_ps(0.6f * kInvTwoPi), minGap = _mm256_set1_ps(0.25f * kInvTwoPi);
     const __m256 periods = _mm256_set1_ps(float(E::kPeriods)), pv = _mm256_set1_ps(p);
     int x = 0;
-    for (; x + 8 <= n; x += 8) {
-        const __m256 P = _mm256_loadu_ps(Pp + x), z = _mm256_loadu_ps(zp + x);
-        const __m256 xr = _mm256_div_ps(_mm256_mul_ps(two, _mm256_loadu_ps(dmp + x)),
-                                        _mm256_max_ps(_mm256_loadu_ps(Bcp + x), _mm256_set1_ps(1e-20f)));
-        const __m256 xc = _mm256_min_ps(_mm256_max_ps(xr, _mm256_set1_ps(-1.f)), one);
-        // acosp(xc)
-        const __m256 ax = _mm256_and_ps(xc, absMask);
-        __m256 poly = _mm256_fmadd_ps(_mm256_set1_ps(-0.0187293f), ax, _mm256_set1_ps(0.0742610f));
-        poly = _mm256_fmadd_ps(poly, ax, _mm256_set1_ps(-0.2121144f));
-        poly = _mm256_fmadd_ps(poly, ax, _mm256_set1_ps(1.5707288f));
-        const __m256 r = _mm256_mul_ps(_mm256_sqrt_ps(_mm256_sub_ps(one, ax)), poly);
-        const __m256 ac = _mm256_blendv_ps(r, _mm256_sub_ps(_mm256_set1_ps(kernels::kPi), r),
-                                           _mm256_cmp_ps(xc, _mm256_setzero_ps(), _CMP_LT_OQ));
-        const __m256 A = _mm256_mul_ps(ac, inv2pi);
-        const __m256 hm = _mm256_fmsub_ps(half, _mm256_sub_ps(P, A), z);
-        const __m256 hp = _mm256_fmsub_ps(half, _mm256_add_ps(P, A), z);
-        const __m256 rm = _mm256_sub_ps(_mm256_add_ps(_mm256_mul_ps(two, hm), magic), magic);
-        const __m256 rp = _mm256_sub_ps(_mm256_add_ps(_mm256_mul_ps(two, hp), magic), magic);
-        const __m256 dMinus = _mm256_fnmadd_ps(half, rm, hm), dPlus = _mm256_fnmadd_ps(half, rp, hp);
-        const __m256 am = _mm256_and_ps(dMinus, absMask), ap = _mm256_and_ps(dPlus, absMask);
-        const __m256 best = _mm256_min_ps(am, ap), second = _mm256_max_ps(am, ap);
-        const __m256 coord = _mm256_add_ps(z, _mm256_blendv_ps(dPlus, dMinus, _mm256_cmp_ps(am, ap, _CMP_LE_OQ)));
-        _mm256_storeu_ps(u + x, _mm256_mul_ps(coord, pv));
-        const __m256 g1 = _mm256_min_ps(_mm256_fmsub_ps(_mm256_set1_ps(3.f), _mm256_loadu_ps(Bp + x), _mm256_set1_ps(25.f)),
-                                        _mm256_sub_ps(_mm256_set1_ps(255.f), _mm256_loadu_ps(pk + x)));
-        const __m256 g2 = _mm256_min_ps(_mm256_fnmadd_ps(xc, xc, _mm256_set1_ps(0.9775f)), _mm256_sub_ps(maxBest, best));
-        const __m256 g3 = _mm256_min_ps(_mm256_sub_ps(_mm256_sub_ps(second, best), minGap),
-                                        _mm256_add_ps(coord, _mm256_set1_ps(1e-6f)));
-        const __m256 g4 = _mm256_min_ps(_mm256_sub_ps(periods, coord),
-                                        _mm256_sub_ps(_mm256_set1_ps(1.2f), _mm256_and_ps(xr, absMask)));
-        _mm256_storeu_ps(g + x, _mm256_min_ps(_mm256_min_ps(g1, g2), _mm256_min_ps(g3, g4)));
+    constexpr int U = 4;  // 8-pixel blocks per step, statements interleaved
+    for (; x + 8 * U <= n; x += 8 * U) {
+        __m256 xr[U], xc[U], ax[U], r[U], A[U], hm[U], hp[U];
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const int o = x + 8 * j;
+            xr[j] = _mm256_div_ps(_mm256_mul_ps(two, _mm256_loadu_ps(dmp + o)),
+                                  _mm256_max_ps(_mm256_loadu_ps(Bcp + o), _mm256_set1_ps(1e-20f)));
+            xc[j] = _mm256_min_ps(_mm256_max_ps(xr[j], _mm256_set1_ps(-1.f)), one);
+            ax[j] = _mm256_and_ps(xc[j], absMask);
+        }
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            // acosp(xc)
+            __m256 poly = _mm256_fmadd_ps(_mm256_set1_ps(-0.0187293f), ax[j], _mm256_set1_ps(0.0742610f));
+            poly = _mm256_fmadd_ps(poly, ax[j], _mm256_set1_ps(-0.2121144f));
+            poly = _mm256_fmadd_ps(poly, ax[j], _mm256_set1_ps(1.5707288f));
+            r[j] = _mm256_mul_ps(_mm256_sqrt_ps(_mm256_sub_ps(one, ax[j])), poly);
+        }
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const int o = x + 8 * j;
+            const __m256 ac = _mm256_blendv_ps(r[j], _mm256_sub_ps(_mm256_set1_ps(kernels::kPi), r[j]),
+                                               _mm256_cmp_ps(xc[j], _mm256_setzero_ps(), _CMP_LT_OQ));
+            A[j] = _mm256_mul_ps(ac, inv2pi);
+            const __m256 P = _mm256_loadu_ps(Pp + o), z = _mm256_loadu_ps(zp + o);
+            hm[j] = _mm256_fmsub_ps(half, _mm256_sub_ps(P, A[j]), z);
+            hp[j] = _mm256_fmsub_ps(half, _mm256_add_ps(P, A[j]), z);
+        }
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const int o = x + 8 * j;
+            const __m256 z = _mm256_loadu_ps(zp + o);
+            const __m256 rm = _mm256_sub_ps(_mm256_add_ps(_mm256_mul_ps(two, hm[j]), magic), magic);
+            const __m256 rp = _mm256_sub_ps(_mm256_add_ps(_mm256_mul_ps(two, hp[j]), magic), magic);
+            const __m256 dMinus = _mm256_fnmadd_ps(half, rm, hm[j]), dPlus = _mm256_fnmadd_ps(half, rp, hp[j]);
+            const __m256 am = _mm256_and_ps(dMinus, absMask), ap = _mm256_and_ps(dPlus, absMask);
+            const __m256 best = _mm256_min_ps(am, ap), second = _mm256_max_ps(am, ap);
+            const __m256 coord =
+                _mm256_add_ps(z, _mm256_blendv_ps(dPlus, dMinus, _mm256_cmp_ps(am, ap, _CMP_LE_OQ)));
+            _mm256_storeu_ps(u + o, _mm256_mul_ps(coord, pv));
+            const __m256 g1 = _mm256_min_ps(
+                _mm256_fmsub_ps(_mm256_set1_ps(3.f), _mm256_loadu_ps(Bp + o), _mm256_set1_ps(25.f)),
+                _mm256_sub_ps(_mm256_set1_ps(255.f), _mm256_loadu_ps(pk + o)));
+            const __m256 g2 =
+                _mm256_min_ps(_mm256_fnmadd_ps(xc[j], xc[j], _mm256_set1_ps(0.9775f)), _mm256_sub_ps(maxBest, best));
+            const __m256 g3 = _mm256_min_ps(_mm256_sub_ps(_mm256_sub_ps(second, best), minGap),
+                                            _mm256_add_ps(coord, _mm256_set1_ps(1e-6f)));
+            const __m256 g4 = _mm256_min_ps(_mm256_sub_ps(periods, coord),
+                                            _mm256_sub_ps(_mm256_set1_ps(1.2f), _mm256_and_ps(xr[j], absMask)));
+            _mm256_storeu_ps(g + o, _mm256_min_ps(_mm256_min_ps(g1, g2), _mm256_min_ps(g3, g4)));
+        }
     }
     if (x < n) chooseBody(Pp + x, zp + x, Bp + x, Bcp + x, dmp + x, pk + x, n - x, p, u + x, g + x);
 }
