@@ -191,18 +191,49 @@ SL_SIMD_INLINE void phaseGroupRowBody(const uchar* const* rows, const StepWeight
 }
 
 #if defined(SL_HAVE_AVX2_KERNELS)
-// The AVX2 build of phaseGroupRow is written with intrinsics, 8 pixels per step: the
-// auto-vectorised loop works on 16 pixels at once and spills, and its atan2 is the compare-and-
-// blend form (avx2::atan2p8 is ~30 % cheaper). Groups of six or more frames sum into two
-// accumulators to halve the FMA chain. The maximum keeps its byte-wide loop.
+// The AVX2 build of phaseGroupRow is written with intrinsics, four interleaved 8-pixel blocks
+// per step: the auto-vectorised loop works on 16 pixels at once and spills, and its atan2 is the
+// compare-and-blend form (avx2::atan2p8 is ~30 % cheaper). The maximum keeps its byte-wide loop.
 #pragma GCC push_options
 #pragma GCC optimize("fp-contract=fast")
 namespace {
+// U 8-pixel blocks from pixel i, statements interleaved (see avx2::atan2p8n).
+template <int N, bool kAmp, bool kMean, int U>
+__attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
+    const uchar* const* r, const __m256* cw, const __m256* sw, const __m256* aw, __m256 ampScale, int i,
+    float* __restrict phase, float* __restrict amp, float* __restrict mean) {
+    __m256 S[U], C[U], A[U], ph[U];
+#pragma GCC unroll 16
+    for (int k = 0; k < N; ++k) {
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const __m256 v = avx2::load8(r[k] + i + 8 * j);
+            if (k == 0) {
+                S[j] = _mm256_mul_ps(sw[k], v);
+                C[j] = _mm256_mul_ps(cw[k], v);
+                if (kMean) A[j] = _mm256_mul_ps(aw[k], v);
+            } else {
+                S[j] = _mm256_fmadd_ps(sw[k], v, S[j]);
+                C[j] = _mm256_fmadd_ps(cw[k], v, C[j]);
+                if (kMean) A[j] = _mm256_fmadd_ps(aw[k], v, A[j]);
+            }
+        }
+    }
+    avx2::atan2p8n<U>(S, C, ph);
+#pragma GCC unroll 4
+    for (int j = 0; j < U; ++j) {
+        _mm256_storeu_ps(phase + i + 8 * j, ph[j]);
+        if (kAmp)
+            _mm256_storeu_ps(amp + i + 8 * j, _mm256_mul_ps(ampScale, _mm256_sqrt_ps(_mm256_fmadd_ps(
+                                                                          S[j], S[j], _mm256_mul_ps(C[j], C[j])))));
+        if (kMean) _mm256_storeu_ps(mean + i + 8 * j, A[j]);
+    }
+}
+
 template <int N, bool kAmp, bool kMean>
 __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const* rowsIn, const StepWeights& w,
                                                               int n, float* __restrict phase,
                                                               float* __restrict amp, float* __restrict mean) {
-    constexpr int kAcc = N >= 6 ? 2 : 1;
     const uchar* r[N];
     __m256 cw[N], sw[N], aw[N];
     for (int k = 0; k < N; ++k) {
@@ -213,64 +244,8 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const*
     }
     const __m256 ampScale = _mm256_set1_ps(w.ampScale);
     int i = 0;
-    // U 8-pixel blocks at a time, statements interleaved (see avx2::atan2p8n).
-    constexpr int U = 4;
-    for (; i + 8 * U <= n; i += 8 * U) {
-        __m256 S[U], C[U], A[U], ph[U];
-#pragma GCC unroll 16
-        for (int k = 0; k < N; ++k) {
-#pragma GCC unroll 4
-            for (int j = 0; j < U; ++j) {
-                const __m256 v = avx2::load8(r[k] + i + 8 * j);
-                if (k == 0) {
-                    S[j] = _mm256_mul_ps(sw[k], v);
-                    C[j] = _mm256_mul_ps(cw[k], v);
-                    if (kMean) A[j] = _mm256_mul_ps(aw[k], v);
-                } else {
-                    S[j] = _mm256_fmadd_ps(sw[k], v, S[j]);
-                    C[j] = _mm256_fmadd_ps(cw[k], v, C[j]);
-                    if (kMean) A[j] = _mm256_fmadd_ps(aw[k], v, A[j]);
-                }
-            }
-        }
-        avx2::atan2p8n<U>(S, C, ph);
-#pragma GCC unroll 4
-        for (int j = 0; j < U; ++j) {
-            _mm256_storeu_ps(phase + i + 8 * j, ph[j]);
-            if (kAmp)
-                _mm256_storeu_ps(amp + i + 8 * j,
-                                 _mm256_mul_ps(ampScale, _mm256_sqrt_ps(_mm256_fmadd_ps(
-                                                             S[j], S[j], _mm256_mul_ps(C[j], C[j])))));
-            if (kMean) _mm256_storeu_ps(mean + i + 8 * j, A[j]);
-        }
-    }
-    for (; i + 8 <= n; i += 8) {
-        __m256 S[kAcc], C[kAcc], A[kAcc];
-#pragma GCC unroll 16
-        for (int k = 0; k < N; ++k) {
-            const __m256 v = avx2::load8(r[k] + i);
-            const int j = k % kAcc;
-            if (k < kAcc) {
-                S[j] = _mm256_mul_ps(sw[k], v);
-                C[j] = _mm256_mul_ps(cw[k], v);
-                if (kMean) A[j] = _mm256_mul_ps(aw[k], v);
-            } else {
-                S[j] = _mm256_fmadd_ps(sw[k], v, S[j]);
-                C[j] = _mm256_fmadd_ps(cw[k], v, C[j]);
-                if (kMean) A[j] = _mm256_fmadd_ps(aw[k], v, A[j]);
-            }
-        }
-        if (kAcc == 2) {
-            S[0] = _mm256_add_ps(S[0], S[1]);
-            C[0] = _mm256_add_ps(C[0], C[1]);
-            if (kMean) A[0] = _mm256_add_ps(A[0], A[1]);
-        }
-        _mm256_storeu_ps(phase + i, avx2::atan2p8(S[0], C[0]));
-        if (kAmp)
-            _mm256_storeu_ps(amp + i, _mm256_mul_ps(ampScale, _mm256_sqrt_ps(_mm256_fmadd_ps(
-                                                                S[0], S[0], _mm256_mul_ps(C[0], C[0])))));
-        if (kMean) _mm256_storeu_ps(mean + i, A[0]);
-    }
+    for (; i + 32 <= n; i += 32) phaseGroupBlocks<N, kAmp, kMean, 4>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
+    for (; i + 8 <= n; i += 8) phaseGroupBlocks<N, kAmp, kMean, 1>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
     if (i < n) {
         const uchar* tail[N];
         for (int k = 0; k < N; ++k) tail[k] = r[k] + i;

@@ -53,6 +53,14 @@ SL_SIMD_INLINE void phaseCue3RowBody(const uchar* __restrict f0, const uchar* __
 }
 
 #if defined(SL_HAVE_AVX2_KERNELS)
+// The 3-step sums a = 2·I0 − I1 − I2 and b = √3·(I1 − I2) of 8 pixels from offset o.
+__attribute__((target("avx2,fma"), always_inline)) inline void threeStep8(const uchar* f0, const uchar* f1,
+                                                                          const uchar* f2, int o, __m256& a,
+                                                                          __m256& b) {
+    const __m256 i0 = avx2::load8(f0 + o), i1 = avx2::load8(f1 + o), i2 = avx2::load8(f2 + o);
+    a = _mm256_sub_ps(_mm256_fmsub_ps(_mm256_set1_ps(2.f), i0, i1), i2);
+    b = _mm256_mul_ps(_mm256_set1_ps(kSqrt3), _mm256_sub_ps(i1, i2));
+}
 // Hand-written AVX2 builds of the two row kernels (see avx2_math.h), same arithmetic; the
 // tail takes the scalar body.
 #pragma GCC push_options
@@ -62,7 +70,7 @@ __attribute__((target("avx2,fma"))) void phaseCue3RowAvx2(const uchar* f0, const
                                                           float periods, float scale, float minShading,
                                                           float maxResidual, float* coord, uchar* mask,
                                                           uchar* shading) {
-    const __m256 two = _mm256_set1_ps(2.f), sq3 = _mm256_set1_ps(kSqrt3), twoPi = _mm256_set1_ps(kTwoPi);
+    const __m256 twoPi = _mm256_set1_ps(kTwoPi);
     const __m256 P = _mm256_set1_ps(periods), invTwoPi = _mm256_set1_ps(1.f / kTwoPi);
     const __m256 sc = _mm256_set1_ps(scale), minS = _mm256_set1_ps(minShading);
     const __m256 maxR = _mm256_set1_ps(maxResidual), edge = _mm256_set1_ps(scale * kTwoPi * periods - 0.5f);
@@ -73,13 +81,8 @@ __attribute__((target("avx2,fma"))) void phaseCue3RowAvx2(const uchar* f0, const
         __m256 a[U], b[U], ac[U], bc[U], phiF[U], phiC[U];
 #pragma GCC unroll 4
         for (int j = 0; j < U; ++j) {
-            const int o = x + 8 * j;
-            const __m256 i0 = avx2::load8(f0 + o), i1 = avx2::load8(f1 + o), i2 = avx2::load8(f2 + o);
-            a[j] = _mm256_sub_ps(_mm256_fmsub_ps(two, i0, i1), i2);
-            b[j] = _mm256_mul_ps(sq3, _mm256_sub_ps(i1, i2));
-            const __m256 j0 = avx2::load8(c0 + o), j1 = avx2::load8(c1 + o), j2 = avx2::load8(c2 + o);
-            ac[j] = _mm256_sub_ps(_mm256_fmsub_ps(two, j0, j1), j2);
-            bc[j] = _mm256_mul_ps(sq3, _mm256_sub_ps(j1, j2));
+            threeStep8(f0, f1, f2, x + 8 * j, a[j], b[j]);
+            threeStep8(c0, c1, c2, x + 8 * j, ac[j], bc[j]);
         }
         avx2::atan2p8n<U>(b, a, phiF);
         avx2::atan2p8n<U, true>(bc, ac, phiC);
@@ -137,7 +140,6 @@ SL_SIMD_INLINE void phase3RowBody(const uchar* __restrict f0, const uchar* __res
 __attribute__((target("avx2,fma"))) void phase3RowAvx2(const uchar* f0, const uchar* f1, const uchar* f2, int n,
                                                        float scale, float minShading, float* coord, uchar* mask,
                                                        uchar* shading) {
-    const __m256 two = _mm256_set1_ps(2.f), sq3 = _mm256_set1_ps(kSqrt3);
     const __m256 sc = _mm256_set1_ps(scale), minS = _mm256_set1_ps(minShading);
     const __m256 edge = _mm256_set1_ps(scale * kTwoPi - 0.5f);
     int x = 0;
@@ -146,10 +148,7 @@ __attribute__((target("avx2,fma"))) void phase3RowAvx2(const uchar* f0, const uc
         __m256 a[U], b[U], ph[U];
 #pragma GCC unroll 4
         for (int j = 0; j < U; ++j) {
-            const int o = x + 8 * j;
-            const __m256 i0 = avx2::load8(f0 + o), i1 = avx2::load8(f1 + o), i2 = avx2::load8(f2 + o);
-            a[j] = _mm256_sub_ps(_mm256_fmsub_ps(two, i0, i1), i2);
-            b[j] = _mm256_mul_ps(sq3, _mm256_sub_ps(i1, i2));
+            threeStep8(f0, f1, f2, x + 8 * j, a[j], b[j]);
         }
         avx2::atan2p8n<U>(b, a, ph);
 #pragma GCC unroll 4
