@@ -249,7 +249,8 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const*
     if (i < n) {
         const uchar* tail[N];
         for (int k = 0; k < N; ++k) tail[k] = r[k] + i;
-        phaseGroupFixed<N, kAmp, kMean, false>(tail, w, n - i, phase + i, amp + i, mean + i, nullptr);
+        phaseGroupFixed<N, kAmp, kMean, false>(tail, w, n - i, phase + i, kAmp ? amp + i : nullptr,
+                                               kMean ? mean + i : nullptr, nullptr);
     }
 }
 

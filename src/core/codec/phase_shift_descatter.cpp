@@ -395,8 +395,6 @@ SL_SIMD_DISPATCH_HAND_AVX2(void, choose, SL_CHOOSE_ARGS, SL_CHOOSE_CALL)
 SL_SIMD_DISPATCH(void, solve, SL_SOLVE_ARGS, SL_SOLVE_CALL)
 SL_SIMD_DISPATCH(void, finish, SL_FINISH_ARGS, SL_FINISH_CALL)
 
-void loadBlockRow(const uchar* const* I, int n, const GammaModel& model, float* v, float* peak);
-
 // toFloat6 + block for a linear projector: the frames go straight into the block arithmetic.
 // v: scratch of 6 rows (unused by the AVX2 build, which reads the bytes itself).
 SL_AI void blockRowBody(const uchar* const* I, int n, float cueScale, float* v, float* peak, float* P, float* cue,
@@ -460,15 +458,6 @@ SL_SIMD_DISPATCH_HAND_AVX2(void, blockRow,
                             float* cue, float* B, float* Bc, float* dm),
                            (I, n, cueScale, v, peak, P, cue, B, Bc, dm))
 
-// One 6-frame block: the samples (linearised through the projector model unless it is linear),
-// the raw per-pixel peak and the block quantities of blockBody.
-void blockFrames(const uchar* const* I, int n, const GammaModel& model, float cueScale, float* v, float* peak,
-                 float* P, float* cue, float* B, float* Bc, float* dm) {
-    if (model.linear()) return blockRow(I, n, cueScale, v, peak, P, cue, B, Bc, dm);
-    loadBlockRow(I, n, model, v, peak);
-    block(v, n, cueScale, P, cue, B, Bc, dm);
-}
-
 // One 6-frame block row as float samples (linearised through a non-linear model) and the
 // raw per-pixel peak.
 void loadBlockRow(const uchar* const* I, int n, const GammaModel& model, float* v, float* peak) {
@@ -480,6 +469,15 @@ void loadBlockRow(const uchar* const* I, int n, const GammaModel& model, float* 
         model.linearise(s);
         for (int k = 0; k < 6; ++k) v[static_cast<size_t>(k) * n + x] = s[k];
     }
+}
+
+// One 6-frame block: the samples (linearised through the projector model unless it is linear),
+// the raw per-pixel peak and the block quantities of blockBody.
+void blockFrames(const uchar* const* I, int n, const GammaModel& model, float cueScale, float* v, float* peak,
+                 float* P, float* cue, float* B, float* Bc, float* dm) {
+    if (model.linear()) return blockRow(I, n, cueScale, v, peak, P, cue, B, Bc, dm);
+    loadBlockRow(I, n, model, v, peak);
+    block(v, n, cueScale, P, cue, B, Bc, dm);
 }
 }  // namespace
 
