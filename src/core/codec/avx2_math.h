@@ -112,6 +112,27 @@ SL_AVX2_INLINE void storeSat8(uint8_t* p, __m256 v) {
     _mm_storel_epi64(reinterpret_cast<__m128i*>(p), _mm_packus_epi16(w, w));
 }
 
+// Four blocks of 8 lanes (32 pixels, block j = pixels 8j..8j+7) narrowed to 32 bytes in pixel
+// order: two in-lane packs interleave the blocks' 4-lane halves, one dword permute restores
+// the order (3 shuffles and a permute for 32 pixels instead of 3 shuffles per 8).
+SL_AVX2_INLINE __m256i packOrder32(__m256i b) {
+    return _mm256_permutevar8x32_epi32(b, _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7));
+}
+// 32 bytes: 255 where the float compare masks m[0..4) are set, else 0.
+SL_AVX2_INLINE __m256i packMask32(const __m256* m) {
+    const __m256i a = _mm256_packs_epi32(_mm256_castps_si256(m[0]), _mm256_castps_si256(m[1]));
+    const __m256i b = _mm256_packs_epi32(_mm256_castps_si256(m[2]), _mm256_castps_si256(m[3]));
+    return packOrder32(_mm256_packs_epi16(a, b));
+}
+// 32 bytes sat8(v) = trunc(min(v + ½, 255)) of v[0..4), v ≥ 0.
+SL_AVX2_INLINE __m256i packSat32(const __m256* v) {
+    const __m256 half = _mm256_set1_ps(0.5f), top = _mm256_set1_ps(255.0f);
+    __m256i i[4];
+#pragma GCC unroll 4
+    for (int j = 0; j < 4; ++j) i[j] = _mm256_cvttps_epi32(_mm256_min_ps(_mm256_add_ps(v[j], half), top));
+    return packOrder32(_mm256_packus_epi16(_mm256_packus_epi32(i[0], i[1]), _mm256_packus_epi32(i[2], i[3])));
+}
+
 }  // namespace sl::avx2
 
 #endif

@@ -333,27 +333,18 @@ SL_SIMD_INLINE void unwrapFinishRowBody(const float* phase, const float* coarse,
 #pragma GCC push_options
 #pragma GCC optimize("fp-contract=fast")
 namespace {
-// k = roundNearest(coarse/P − f) and the consistency test of unwrapRow, 8 pixels: returns the
-// unwrapped coordinate and sets `ok` to the lanes that pass.
+// k = round(coarse/P − f) and the consistency test of unwrapRow, 8 pixels: returns the
+// unwrapped coordinate and sets `ok` to the lanes that pass. The hardware rounding (halves to
+// even) differs from roundNearest only at |d| = ½, which the test rejects either way.
 __attribute__((target("avx2,fma"), always_inline)) inline __m256 unwrap8(__m256 f, __m256 coarse, __m256 invP,
                                                                          __m256 period, __m256 fk, __m256& ok) {
     const __m256 kr = _mm256_fmsub_ps(coarse, invP, f);
-    const __m256 half = _mm256_or_ps(_mm256_set1_ps(0.5f), _mm256_and_ps(kr, _mm256_set1_ps(-0.0f)));
-    const __m256 k = _mm256_cvtepi32_ps(_mm256_cvttps_epi32(_mm256_add_ps(kr, half)));
-    const __m256 d = _mm256_sub_ps(kr, k);
-    ok = _mm256_and_ps(_mm256_cmp_ps(d, _mm256_set1_ps(0.25f), _CMP_LT_OQ),
-                       _mm256_cmp_ps(d, _mm256_set1_ps(-0.25f), _CMP_GT_OQ));
-    ok = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(k, _mm256_setzero_ps(), _CMP_GE_OQ),
-                                         _mm256_cmp_ps(k, fk, _CMP_LE_OQ)));
+    const __m256 k = _mm256_round_ps(kr, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+    const __m256 ad = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), _mm256_sub_ps(kr, k));
+    ok = _mm256_and_ps(_mm256_cmp_ps(ad, _mm256_set1_ps(0.25f), _CMP_LT_OQ),
+                       _mm256_and_ps(_mm256_cmp_ps(k, _mm256_setzero_ps(), _CMP_GE_OQ),
+                                     _mm256_cmp_ps(k, fk, _CMP_LE_OQ)));
     return _mm256_mul_ps(_mm256_add_ps(f, k), period);
-}
-// mask[0..8) &= the lanes of `ok` (a float compare mask), in place.
-__attribute__((target("avx2,fma"), always_inline)) inline void andMask8(uchar* mask, __m256 ok, __m128i keep) {
-    const __m256i i = _mm256_castps_si256(ok);
-    const __m128i w = _mm_packs_epi32(_mm256_castsi256_si128(i), _mm256_extracti128_si256(i, 1));
-    const __m128i b = _mm_and_si128(_mm_and_si128(_mm_packs_epi16(w, w), keep),
-                                    _mm_loadl_epi64(reinterpret_cast<const __m128i*>(mask)));
-    _mm_storel_epi64(reinterpret_cast<__m128i*>(mask), b);
 }
 }  // namespace
 
@@ -366,7 +357,7 @@ __attribute__((target("avx2,fma"))) static void unwrapFinishRowAvx2(const float*
     const __m256 invP = _mm256_set1_ps(1.0f / period), fk = _mm256_set1_ps(static_cast<float>(maxK));
     const __m256 edge = _mm256_set1_ps(length - 0.5f), minA = _mm256_set1_ps(minAmp);
     const __m256 sc = _mm256_set1_ps(shadingScale);
-    const __m128i full = _mm_set1_epi8(static_cast<char>(0xff));
+    const __m256i full = _mm256_set1_epi8(static_cast<char>(0xff));
     int i = 0;
     constexpr int U = 4;  // 8-pixel blocks per step, statements interleaved
     for (; i + 8 * U <= n; i += 8 * U) {
@@ -390,15 +381,14 @@ __attribute__((target("avx2,fma"))) static void unwrapFinishRowAvx2(const float*
                                                        _mm256_cmp_ps(c[j], edge, _CMP_LT_OQ)));
             _mm256_storeu_ps(coord + i + 8 * j, c[j]);
         }
+        // mask &= ok and maxSample < 255; shading = sat8(max(B·scale, 0)); 32 bytes at once.
+        __m256 sh[U];
 #pragma GCC unroll 4
-        for (int j = 0; j < U; ++j) {
-            const int o = i + 8 * j;
-            // maxSample < 255
-            const __m128i unclipped = _mm_andnot_si128(
-                _mm_cmpeq_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(maxSample + o)), full), full);
-            andMask8(mask + o, ok[j], unclipped);
-            avx2::storeSat8(shading + o, _mm256_max_ps(_mm256_mul_ps(b[j], sc), _mm256_setzero_ps()));
-        }
+        for (int j = 0; j < U; ++j) sh[j] = _mm256_max_ps(_mm256_mul_ps(b[j], sc), _mm256_setzero_ps());
+        const __m256i clipped = _mm256_cmpeq_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(maxSample + i)), full);
+        __m256i* mp = reinterpret_cast<__m256i*>(mask + i);
+        _mm256_storeu_si256(mp, _mm256_andnot_si256(clipped, _mm256_and_si256(avx2::packMask32(ok), _mm256_loadu_si256(mp))));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(shading + i), avx2::packSat32(sh));
     }
     if (i < n)
         unwrapFinishRowBody(phase + i, coarse ? coarse + i : nullptr, period, maxK, amp + i, minAmp, shadingScale,
@@ -426,7 +416,32 @@ SL_SIMD_INLINE void unwrapRowBody(const float* phase, const float* coarse, float
         mask[i] = ok ? mask[i] : 0;
     }
 }
-SL_SIMD_DISPATCH(void, unwrapRow, (const float* phase, const float* coarse, float period, int maxK, int n, float* out, uchar* mask), (phase, coarse, period, maxK, n, out, mask))
+#if defined(SL_HAVE_AVX2_KERNELS)
+// Four interleaved blocks with the hardware rounding of unwrap8 (the compiler's loop of the
+// body converts twice to round and narrows the mask 8 bytes at a time).
+__attribute__((target("avx2,fma"))) static void unwrapRowAvx2(const float* phase, const float* coarse, float period,
+                                                              int maxK, int n, float* out, uchar* mask) {
+    const __m256 inv2pi = _mm256_set1_ps(1.0f / kTwoPi), P = _mm256_set1_ps(period);
+    const __m256 invP = _mm256_set1_ps(1.0f / period), fk = _mm256_set1_ps(static_cast<float>(maxK));
+    constexpr int U = 4;
+    int i = 0;
+    for (; i + 8 * U <= n; i += 8 * U) {
+        __m256 ok[U];
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const __m256 f = _mm256_mul_ps(_mm256_loadu_ps(phase + i + 8 * j), inv2pi);
+            _mm256_storeu_ps(out + i + 8 * j, unwrap8(f, _mm256_loadu_ps(coarse + i + 8 * j), invP, P, fk, ok[j]));
+        }
+        __m256i* mp = reinterpret_cast<__m256i*>(mask + i);
+        _mm256_storeu_si256(mp, _mm256_and_si256(avx2::packMask32(ok), _mm256_loadu_si256(mp)));
+    }
+    if (i < n) unwrapRowBody(phase + i, coarse + i, period, maxK, n - i, out + i, mask + i);
+}
+#endif
+SL_SIMD_DISPATCH_HAND_AVX2(void, unwrapRow,
+                           (const float* phase, const float* coarse, float period, int maxK, int n, float* out,
+                            uchar* mask),
+                           (phase, coarse, period, maxK, n, out, mask))
 
 SL_SIMD_INLINE void maskEdgeRowBody(const float* coord, float length, int n, uchar* mask) {
     const float edge = length - 0.5f;
