@@ -197,25 +197,38 @@ SL_SIMD_INLINE void phaseGroupRowBody(const uchar* const* rows, const StepWeight
 #pragma GCC push_options
 #pragma GCC optimize("fp-contract=fast")
 namespace {
-// U 8-pixel blocks from pixel i, statements interleaved (see avx2::atan2p8n).
-template <int N, bool kAmp, bool kMean, int U>
+// U 8-pixel blocks from pixel i, statements interleaved (see avx2::atan2p8n). kPairs: the
+// weights of frames k and k + N/2 are opposite for S and C and equal for the mean (any even
+// group shifted evenly over 2π), so each pair enters as one integer difference (and sum):
+// half the conversions and multiply-adds.
+template <int N, bool kAmp, bool kMean, bool kPairs, int U>
 __attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
     const uchar* const* r, const __m256* cw, const __m256* sw, const __m256* aw, __m256 ampScale, int i,
     float* __restrict phase, float* __restrict amp, float* __restrict mean) {
     __m256 S[U], C[U], A[U], ph[U];
+    constexpr int K = kPairs ? N / 2 : N;
 #pragma GCC unroll 16
-    for (int k = 0; k < N; ++k) {
+    for (int k = 0; k < K; ++k) {
 #pragma GCC unroll 4
         for (int j = 0; j < U; ++j) {
-            const __m256 v = avx2::load8(r[k] + i + 8 * j);
+            __m256 v, m;
+            if (kPairs) {
+                const __m256i a = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(r[k] + i + 8 * j)));
+                const __m256i b =
+                    _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(r[k + K] + i + 8 * j)));
+                v = _mm256_cvtepi32_ps(_mm256_sub_epi32(a, b));
+                m = kMean ? _mm256_cvtepi32_ps(_mm256_add_epi32(a, b)) : v;
+            } else {
+                v = m = avx2::load8(r[k] + i + 8 * j);
+            }
             if (k == 0) {
                 S[j] = _mm256_mul_ps(sw[k], v);
                 C[j] = _mm256_mul_ps(cw[k], v);
-                if (kMean) A[j] = _mm256_mul_ps(aw[k], v);
+                if (kMean) A[j] = _mm256_mul_ps(aw[k], m);
             } else {
                 S[j] = _mm256_fmadd_ps(sw[k], v, S[j]);
                 C[j] = _mm256_fmadd_ps(cw[k], v, C[j]);
-                if (kMean) A[j] = _mm256_fmadd_ps(aw[k], v, A[j]);
+                if (kMean) A[j] = _mm256_fmadd_ps(aw[k], m, A[j]);
             }
         }
     }
@@ -230,7 +243,7 @@ __attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
     }
 }
 
-template <int N, bool kAmp, bool kMean>
+template <int N, bool kAmp, bool kMean, bool kPairs>
 __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const* rowsIn, const StepWeights& w,
                                                               int n, float* __restrict phase,
                                                               float* __restrict amp, float* __restrict mean) {
@@ -244,8 +257,9 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const*
     }
     const __m256 ampScale = _mm256_set1_ps(w.ampScale);
     int i = 0;
-    for (; i + 32 <= n; i += 32) phaseGroupBlocks<N, kAmp, kMean, 4>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
-    for (; i + 8 <= n; i += 8) phaseGroupBlocks<N, kAmp, kMean, 1>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
+    for (; i + 32 <= n; i += 32)
+        phaseGroupBlocks<N, kAmp, kMean, kPairs, 4>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
+    for (; i + 8 <= n; i += 8) phaseGroupBlocks<N, kAmp, kMean, kPairs, 1>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
     if (i < n) {
         const uchar* tail[N];
         for (int k = 0; k < N; ++k) tail[k] = r[k] + i;
@@ -254,15 +268,34 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const*
     }
 }
 
+// True when frames k and k + N/2 carry opposite sin and cos weights and equal mean weights
+// (to float rounding of the weights), for every k: the group can be summed in pairs.
+bool opposedPairs(const StepWeights& w) {
+    const int N = w.size();
+    if (N % 2) return false;
+    float scale = 0;
+    for (int k = 0; k < N; ++k) scale = std::max({scale, std::abs(w.c[k]), std::abs(w.s[k])});
+    const float tol = 1e-6f * scale;
+    for (int k = 0; k < N / 2; ++k)
+        if (std::abs(w.c[k] + w.c[k + N / 2]) > tol || std::abs(w.s[k] + w.s[k + N / 2]) > tol ||
+            std::abs(w.a[k] - w.a[k + N / 2]) > 1e-6f * std::abs(w.a[k]))
+            return false;
+    return true;
+}
+
 template <int N>
 __attribute__((target("avx2,fma"))) void phaseGroupAvx2N(const uchar* const* rows, const StepWeights& w, int n,
                                                           float* phase, float* amp, float* mean, uchar* maxIO) {
-    const int sel = (amp ? 1 : 0) | (mean ? 2 : 0);
+    const int sel = (amp ? 1 : 0) | (mean ? 2 : 0) | (N % 2 == 0 && opposedPairs(w) ? 4 : 0);
     switch (sel) {
-        case 0: phaseGroupAvx2Fixed<N, false, false>(rows, w, n, phase, amp, mean); break;
-        case 1: phaseGroupAvx2Fixed<N, true, false>(rows, w, n, phase, amp, mean); break;
-        case 2: phaseGroupAvx2Fixed<N, false, true>(rows, w, n, phase, amp, mean); break;
-        default: phaseGroupAvx2Fixed<N, true, true>(rows, w, n, phase, amp, mean); break;
+        case 0: phaseGroupAvx2Fixed<N, false, false, false>(rows, w, n, phase, amp, mean); break;
+        case 1: phaseGroupAvx2Fixed<N, true, false, false>(rows, w, n, phase, amp, mean); break;
+        case 2: phaseGroupAvx2Fixed<N, false, true, false>(rows, w, n, phase, amp, mean); break;
+        case 3: phaseGroupAvx2Fixed<N, true, true, false>(rows, w, n, phase, amp, mean); break;
+        case 4: phaseGroupAvx2Fixed<N, false, false, N % 2 == 0>(rows, w, n, phase, amp, mean); break;
+        case 5: phaseGroupAvx2Fixed<N, true, false, N % 2 == 0>(rows, w, n, phase, amp, mean); break;
+        case 6: phaseGroupAvx2Fixed<N, false, true, N % 2 == 0>(rows, w, n, phase, amp, mean); break;
+        default: phaseGroupAvx2Fixed<N, true, true, N % 2 == 0>(rows, w, n, phase, amp, mean); break;
     }
     if (maxIO) maxRowsFixed<N>(rows, n, maxIO);
 }
