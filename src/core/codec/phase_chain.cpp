@@ -34,8 +34,12 @@ AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& 
                 rows.resize(grp.weights.size());
                 for (int k = 0; k < grp.weights.size(); ++k)
                     rows[k] = frames[grp.firstFrame + k].ptr<uchar>(y);
-                kernels::phaseGroupRow(rows.data(), grp.weights, n, phase, g == shadingGroup ? amp : nullptr,
-                                       nullptr, opt.maskSaturated ? maxAll.data() : nullptr);
+                uchar* mx = opt.maskSaturated ? maxAll.data() : nullptr;
+                if (g < G - 1 && g != shadingGroup)  // a cue: its phase only picks the next period
+                    kernels::cuePhaseGroupRow(rows.data(), grp.weights, n, phase, mx);
+                else
+                    kernels::phaseGroupRow(rows.data(), grp.weights, n, phase, g == shadingGroup ? amp : nullptr,
+                                           nullptr, mx);
                 const float p = static_cast<float>(grp.period);
                 const int maxK = static_cast<int>(std::ceil(axis.length / grp.period)) - 1;
                 if (g == G - 1) {

@@ -201,7 +201,8 @@ namespace {
 // weights of frames k and k + N/2 are opposite for S and C and equal for the mean (any even
 // group shifted evenly over 2π), so each pair enters as one integer difference (and sum):
 // half the conversions and multiply-adds.
-template <int N, bool kAmp, bool kMean, bool kPairs, int U>
+// kCoarse: the coarse atan2 (error < 4e-3 rad) for cue groups.
+template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse, int U>
 __attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
     const uchar* const* r, const __m256* cw, const __m256* sw, const __m256* aw, __m256 ampScale, int i,
     float* __restrict phase, float* __restrict amp, float* __restrict mean) {
@@ -232,7 +233,7 @@ __attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
             }
         }
     }
-    avx2::atan2p8n<U>(S, C, ph);
+    avx2::atan2p8n<U, kCoarse>(S, C, ph);
 #pragma GCC unroll 4
     for (int j = 0; j < U; ++j) {
         _mm256_storeu_ps(phase + i + 8 * j, ph[j]);
@@ -243,7 +244,7 @@ __attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
     }
 }
 
-template <int N, bool kAmp, bool kMean, bool kPairs>
+template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse = false>
 __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const* rowsIn, const StepWeights& w,
                                                               int n, float* __restrict phase,
                                                               float* __restrict amp, float* __restrict mean) {
@@ -258,8 +259,9 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const*
     const __m256 ampScale = _mm256_set1_ps(w.ampScale);
     int i = 0;
     for (; i + 32 <= n; i += 32)
-        phaseGroupBlocks<N, kAmp, kMean, kPairs, 4>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
-    for (; i + 8 <= n; i += 8) phaseGroupBlocks<N, kAmp, kMean, kPairs, 1>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
+        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 4>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
+    for (; i + 8 <= n; i += 8)
+        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 1>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
     if (i < n) {
         const uchar* tail[N];
         for (int k = 0; k < N; ++k) tail[k] = r[k] + i;
@@ -285,9 +287,15 @@ bool opposedPairs(const StepWeights& w) {
 
 template <int N>
 __attribute__((target("avx2,fma"))) void phaseGroupAvx2N(const uchar* const* rows, const StepWeights& w, int n,
-                                                          float* phase, float* amp, float* mean, uchar* maxIO) {
-    const int sel = (amp ? 1 : 0) | (mean ? 2 : 0) | (N % 2 == 0 && opposedPairs(w) ? 4 : 0);
-    switch (sel) {
+                                                          float* phase, float* amp, float* mean, uchar* maxIO,
+                                                          bool coarse = false) {
+    const bool pairs = N % 2 == 0 && opposedPairs(w);
+    const int sel = (amp ? 1 : 0) | (mean ? 2 : 0) | (pairs ? 4 : 0);
+    if (coarse && sel == 0)
+        phaseGroupAvx2Fixed<N, false, false, false, true>(rows, w, n, phase, amp, mean);
+    else if (coarse && sel == 4)
+        phaseGroupAvx2Fixed<N, false, false, N % 2 == 0, true>(rows, w, n, phase, amp, mean);
+    else switch (sel) {
         case 0: phaseGroupAvx2Fixed<N, false, false, false>(rows, w, n, phase, amp, mean); break;
         case 1: phaseGroupAvx2Fixed<N, true, false, false>(rows, w, n, phase, amp, mean); break;
         case 2: phaseGroupAvx2Fixed<N, false, true, false>(rows, w, n, phase, amp, mean); break;
@@ -318,6 +326,26 @@ SL_SIMD_DISPATCH_HAND_AVX2(void, phaseGroupRow,
                            (const uchar* const* rows, const StepWeights& w, int n, float* phase, float* amp,
                             float* mean, uchar* maxInOut),
                            (rows, w, n, phase, amp, mean, maxInOut))
+
+#if defined(SL_HAVE_AVX2_KERNELS)
+__attribute__((target("avx2,fma"))) static void cuePhaseGroupRowAvx2(const uchar* const* rows, const StepWeights& w,
+                                                                     int n, float* phase, uchar* maxIO) {
+    switch (w.size()) {
+#define SL_CASE(N) \
+    case N: return phaseGroupAvx2N<N>(rows, w, n, phase, nullptr, nullptr, maxIO, true);
+        SL_PHASE_GROUP_SIZES(SL_CASE)
+#undef SL_CASE
+        default: return phaseGroupRowBody(rows, w, n, phase, nullptr, nullptr, maxIO);
+    }
+}
+#endif
+SL_SIMD_INLINE void cuePhaseGroupRowBody(const uchar* const* rows, const StepWeights& w, int n, float* phase,
+                                         uchar* maxIO) {
+    phaseGroupRowBody(rows, w, n, phase, nullptr, nullptr, maxIO);
+}
+SL_SIMD_DISPATCH_HAND_AVX2(void, cuePhaseGroupRow,
+                           (const uchar* const* rows, const StepWeights& w, int n, float* phase, uchar* maxInOut),
+                           (rows, w, n, phase, maxInOut))
 
 template <bool kUnwrap>
 SL_SIMD_INLINE void unwrapFinishRowT(const float* __restrict phase, const float* __restrict coarse,

@@ -78,6 +78,12 @@ void phaseRow(const float* S, const float* C, float ampScale, int n, float* phas
 void phaseGroupRow(const uchar* const* rows, const StepWeights& w, int n, float* phase, float* amp,
                    float* mean, uchar* maxInOut);
 
+// phaseGroupRow's phase for a cue group, whose phase only selects the period of a finer group:
+// the error may reach 4e-3 rad (the AVX2 build uses the coarse atan2, a third cheaper; the
+// others the exact one). A cue of ratio R to the next group moves that group's consistency
+// test by at most R·6e-4 periods of its quarter-period margin.
+void cuePhaseGroupRow(const uchar* const* rows, const StepWeights& w, int n, float* phase, uchar* maxInOut);
+
 // The end of a temporal chain in one pass: unwrapRow of `phase` (period `period`, 0 ≤ k ≤ maxK)
 // against `coarse` (null: no unwrapping, coord = phase·period/2π), then mask &= amp > minAmp, maxSample < 255 and coord < length − 0.5
 // (maskEdgeRow); shading = sat8(shadingScale·amp). Writes coord and shading; ANDs into mask.

@@ -85,7 +85,11 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
             // pass).
             for (int g = 2; g >= 0; --g) {
                 for (int k = 0; k < N; ++k) rows[k] = frames[g * N + k].ptr<uchar>(y);
-                kernels::phaseGroupRow(rows.data(), w, n, ph[g], g == 0 ? B : nullptr, nullptr, mxAll.data());
+                // φ2 and φ3 only pick the beat periods (kernels::cuePhaseGroupRow).
+                if (g == 0)
+                    kernels::phaseGroupRow(rows.data(), w, n, ph[g], B, nullptr, mxAll.data());
+                else
+                    kernels::cuePhaseGroupRow(rows.data(), w, n, ph[g], mxAll.data());
             }
             coarseRow(ph[0], ph[1], ph[2], L, beat12, n, tmp, m);
             // Finest group, with its amplitude B for mask and shading.

@@ -107,7 +107,7 @@ AxisMaps PhaseShiftNStepDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
             for (int k = 0; k < 3; ++k) cue[k] = frames[N + k].ptr<uchar>(y);
             std::fill(mx.begin(), mx.end(), uchar(0));
             kernels::phaseGroupRow(fine, w1, n, phase, B, nullptr, mx.data());
-            kernels::phaseGroupRow(cue, w3, n, coarse, nullptr, nullptr, mx.data());
+            kernels::cuePhaseGroupRow(cue, w3, n, coarse, mx.data());
             // Cue phase with the projector's 2nd harmonic removed: keeps the period choice
             // right under an uncompensated gamma.
             if (corrected) correctCueRow(correct.delta.data(), coarse, cs, n, coarse);
