@@ -103,8 +103,9 @@ __attribute__((target("avx2,fma"), always_inline)) inline void planePoints256(co
     const __m256 set = _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_cvtepu8_epi32(m8), _mm256_setzero_si256()));
     const __m256 ok = _mm256_and_ps(set, _mm256_and_ps(_mm256_cmp_ps(z, k.lo, _CMP_GT_OQ),
                                                        _mm256_cmp_ps(z, k.hi, _CMP_LT_OQ)));
-    storeInterleaved256(_mm256_blendv_ps(k.nan, _mm256_mul_ps(z, dx), ok),
-                        _mm256_blendv_ps(k.nan, _mm256_mul_ps(z, dy), ok), _mm256_blendv_ps(k.nan, z, ok), out);
+    // NaN depth where invalid: the products carry it into x and y.
+    const __m256 zn = _mm256_blendv_ps(k.nan, z, ok);
+    storeInterleaved256(_mm256_mul_ps(zn, dx), _mm256_mul_ps(zn, dy), zn, out);
 }
 
 // planeRow for AVX2 + FMA with the points written by non-temporal stores (see the AVX-512
@@ -150,20 +151,43 @@ __attribute__((target("avx2,fma"))) void raysFromKnots256(const float* knots, in
     }
 }
 
-// planeRowStreaming256 on separate dx / dy rows (padded to a multiple of 8).
+// planeRowStreaming256 with the rays interpolated from the row's knots. When the first
+// 32-byte aligned point starts a knot interval (always for rows of a multiple of 8 points) the
+// rays of each 8-pixel block are made in registers; otherwise, and for the unaligned head and
+// the tail, through the dx / dy scratch rows (padded to a multiple of 8).
 __attribute__((target("avx2,fma"))) void planeRowKnots256(const float* knots, const float* coord, const uchar* mask,
                                                           int n, PlaneCoeffs k, float zmin, float zmax, float* out,
                                                           float* dxs, float* dys) {
-    raysFromKnots256(knots, n, dxs, dys);
+    int head = 0;
+    while (head < n && (reinterpret_cast<uintptr_t>(out + 3 * head) & 31u) != 0) ++head;
+    const bool inRegisters = head % kRayKnotStep == 0;
+    if (inRegisters) {  // only the head and the tail need scratch rays
+        const int tail = head + (n - head) / 8 * 8;
+        if (head > 0) raysFromKnots256(knots, head, dxs, dys);
+        if (tail < n)
+            raysFromKnots256(knots + 2 * (tail / kRayKnotStep), n - tail, dxs + tail, dys + tail);
+    } else {
+        raysFromKnots256(knots, n, dxs, dys);
+    }
     int x = 0;
-    while (x < n && (reinterpret_cast<uintptr_t>(out + 3 * x) & 31u) != 0) {
+    for (; x < head; ++x) {
         const float r[2] = {dxs[x], dys[x]};
         planeRowBody(r, coord + x, mask + x, 1, k, zmin, zmax, out + 3 * x);
-        ++x;
     }
     const Plane256 p = plane256(k, zmin, zmax);
-    for (; x + 8 <= n; x += 8)
-        planePoints256(p, _mm256_loadu_ps(dxs + x), _mm256_loadu_ps(dys + x), coord + x, mask + x, out + 3 * x);
+    if (inRegisters) {
+        const __m256 ramp = _mm256_setr_ps(0.f, 0.125f, 0.25f, 0.375f, 0.5f, 0.625f, 0.75f, 0.875f);
+        for (; x + 8 <= n; x += 8) {
+            const float* kn = knots + x / 4;  // knot x/8 and the next: (x, y) pairs
+            const __m256 x0 = _mm256_broadcast_ss(kn), y0 = _mm256_broadcast_ss(kn + 1);
+            const __m256 dx = _mm256_fmadd_ps(ramp, _mm256_sub_ps(_mm256_broadcast_ss(kn + 2), x0), x0);
+            const __m256 dy = _mm256_fmadd_ps(ramp, _mm256_sub_ps(_mm256_broadcast_ss(kn + 3), y0), y0);
+            planePoints256(p, dx, dy, coord + x, mask + x, out + 3 * x);
+        }
+    } else {
+        for (; x + 8 <= n; x += 8)
+            planePoints256(p, _mm256_loadu_ps(dxs + x), _mm256_loadu_ps(dys + x), coord + x, mask + x, out + 3 * x);
+    }
     _mm_sfence();  // the points are read by other threads once the row loop has joined
     for (; x < n; ++x) {
         const float r[2] = {dxs[x], dys[x]};
