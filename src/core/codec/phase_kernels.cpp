@@ -258,8 +258,10 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const*
     }
     const __m256 ampScale = _mm256_set1_ps(w.ampScale);
     int i = 0;
-    for (; i + 32 <= n; i += 32)
+    for (; i + 32 <= n; i += 32) {
+        if ((i & 63) == 0) avx2::prefetchAhead(r, N, i);
         phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 4>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
+    }
     for (; i + 8 <= n; i += 8)
         phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 1>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
     if (i < n) {

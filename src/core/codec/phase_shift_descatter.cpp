@@ -413,6 +413,7 @@ __attribute__((target("avx2,fma"))) void blockRowAvx2(const uchar* const* I, int
     int x = 0;
     constexpr int U = 4;  // 8-pixel blocks per step, statements interleaved (avx2::atan2p8n)
     for (; x + 8 * U <= n; x += 8 * U) {
+        if ((x & 63) == 0) avx2::prefetchAhead(I, 6, x);
         __m256 S[U], C[U], Sc[U], Cc[U], ph[U], phc[U];
 #pragma GCC unroll 4
         for (int j = 0; j < U; ++j) {

@@ -77,7 +77,9 @@ __attribute__((target("avx2,fma"))) void phaseCue3RowAvx2(const uchar* f0, const
     const __m256 half = _mm256_set1_ps(0.5f), absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
     int x = 0;
     constexpr int U = 4;  // 8-pixel blocks per step, statements interleaved (avx2::atan2p8n)
+    const uchar* frames[6] = {f0, f1, f2, c0, c1, c2};
     for (; x + 8 * U <= n; x += 8 * U) {
+        if ((x & 63) == 0) avx2::prefetchAhead(frames, 6, x);
         __m256 a[U], b[U], ac[U], bc[U], phiF[U], phiC[U];
 #pragma GCC unroll 4
         for (int j = 0; j < U; ++j) {
@@ -144,7 +146,9 @@ __attribute__((target("avx2,fma"))) void phase3RowAvx2(const uchar* f0, const uc
     const __m256 edge = _mm256_set1_ps(scale * kTwoPi - 0.5f);
     int x = 0;
     constexpr int U = 4;  // 8-pixel blocks per step, statements interleaved (avx2::atan2p8n)
+    const uchar* frames[3] = {f0, f1, f2};
     for (; x + 8 * U <= n; x += 8 * U) {
+        if ((x & 63) == 0) avx2::prefetchAhead(frames, 3, x);
         __m256 a[U], b[U], ph[U];
 #pragma GCC unroll 4
         for (int j = 0; j < U; ++j) {
