@@ -123,6 +123,20 @@ SL_AVX2_INLINE void storeSat8(uint8_t* p, __m256 v) {
     _mm_storel_epi64(reinterpret_cast<__m128i*>(p), _mm_packus_epi16(w, w));
 }
 
+// kernels::unwrapRow on 8 pixels of f = φ/2π: k = round(coarse·invP − f) and the consistency
+// test; returns the unwrapped coordinate (f + k)·period and sets `ok` to the lanes that pass.
+// The hardware rounding (halves to even) differs from roundNearest only at |d| = ½, which the
+// test rejects either way.
+SL_AVX2_INLINE __m256 unwrap8(__m256 f, __m256 coarse, __m256 invP, __m256 period, __m256 fk, __m256& ok) {
+    const __m256 kr = _mm256_fmsub_ps(coarse, invP, f);
+    const __m256 k = _mm256_round_ps(kr, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+    const __m256 ad = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), _mm256_sub_ps(kr, k));
+    ok = _mm256_and_ps(_mm256_cmp_ps(ad, _mm256_set1_ps(0.25f), _CMP_LT_OQ),
+                       _mm256_and_ps(_mm256_cmp_ps(k, _mm256_setzero_ps(), _CMP_GE_OQ),
+                                     _mm256_cmp_ps(k, fk, _CMP_LE_OQ)));
+    return _mm256_mul_ps(_mm256_add_ps(f, k), period);
+}
+
 // Four blocks of 8 lanes (32 pixels, block j = pixels 8j..8j+7) narrowed to 32 bytes in pixel
 // order: two in-lane packs interleave the blocks' 4-lane halves, one dword permute restores
 // the order (3 shuffles and a permute for 32 pixels instead of 3 shuffles per 8).

@@ -390,27 +390,11 @@ SL_SIMD_INLINE void unwrapFinishRowBody(const float* phase, const float* coarse,
                                 coord, mask, shading);
 }
 #if defined(SL_HAVE_AVX2_KERNELS)
-// AVX2 builds of the unwrapping rows: the compiler's versions spend most of their time
-// narrowing 32-bit masks to the byte mask and shading. Same arithmetic as the bodies (round
-// halves away from zero, the same order of operations).
+// AVX2 builds of the unwrapping rows (avx2::unwrap8): the compiler's versions spend most of
+// their time rounding with two conversions and narrowing 32-bit masks to the byte mask and
+// shading 8 pixels at a time.
 #pragma GCC push_options
 #pragma GCC optimize("fp-contract=fast")
-namespace {
-// k = round(coarse/P − f) and the consistency test of unwrapRow, 8 pixels: returns the
-// unwrapped coordinate and sets `ok` to the lanes that pass. The hardware rounding (halves to
-// even) differs from roundNearest only at |d| = ½, which the test rejects either way.
-__attribute__((target("avx2,fma"), always_inline)) inline __m256 unwrap8(__m256 f, __m256 coarse, __m256 invP,
-                                                                         __m256 period, __m256 fk, __m256& ok) {
-    const __m256 kr = _mm256_fmsub_ps(coarse, invP, f);
-    const __m256 k = _mm256_round_ps(kr, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-    const __m256 ad = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), _mm256_sub_ps(kr, k));
-    ok = _mm256_and_ps(_mm256_cmp_ps(ad, _mm256_set1_ps(0.25f), _CMP_LT_OQ),
-                       _mm256_and_ps(_mm256_cmp_ps(k, _mm256_setzero_ps(), _CMP_GE_OQ),
-                                     _mm256_cmp_ps(k, fk, _CMP_LE_OQ)));
-    return _mm256_mul_ps(_mm256_add_ps(f, k), period);
-}
-}  // namespace
-
 __attribute__((target("avx2,fma"))) static void unwrapFinishRowAvx2(const float* phase, const float* coarse,
                                                                     float period, int maxK, const float* amp,
                                                                     float minAmp, float shadingScale,
@@ -429,7 +413,7 @@ __attribute__((target("avx2,fma"))) static void unwrapFinishRowAvx2(const float*
         for (int j = 0; j < U; ++j) f[j] = _mm256_mul_ps(_mm256_loadu_ps(phase + i + 8 * j), inv2pi);
         if (coarse) {
 #pragma GCC unroll 4
-            for (int j = 0; j < U; ++j) c[j] = unwrap8(f[j], _mm256_loadu_ps(coarse + i + 8 * j), invP, P, fk, ok[j]);
+            for (int j = 0; j < U; ++j) c[j] = avx2::unwrap8(f[j], _mm256_loadu_ps(coarse + i + 8 * j), invP, P, fk, ok[j]);
         } else {
 #pragma GCC unroll 4
             for (int j = 0; j < U; ++j) {
@@ -493,7 +477,7 @@ __attribute__((target("avx2,fma"))) static void unwrapRowAvx2(const float* phase
 #pragma GCC unroll 4
         for (int j = 0; j < U; ++j) {
             const __m256 f = _mm256_mul_ps(_mm256_loadu_ps(phase + i + 8 * j), inv2pi);
-            _mm256_storeu_ps(out + i + 8 * j, unwrap8(f, _mm256_loadu_ps(coarse + i + 8 * j), invP, P, fk, ok[j]));
+            _mm256_storeu_ps(out + i + 8 * j, avx2::unwrap8(f, _mm256_loadu_ps(coarse + i + 8 * j), invP, P, fk, ok[j]));
         }
         __m256i* mp = reinterpret_cast<__m256i*>(mask + i);
         _mm256_storeu_si256(mp, _mm256_and_si256(avx2::packMask32(ok), _mm256_loadu_si256(mp)));

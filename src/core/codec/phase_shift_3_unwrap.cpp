@@ -58,7 +58,7 @@ struct RunSet {
 // Per-thread work buffers, kept between calls: first-touching tens of MB of fresh memory per
 // sequence would cost more than the unwrapping itself.
 struct Scratch {
-    std::vector<float> qual, dh, dv;
+    std::vector<float> qual;
     std::vector<uchar> state;
     std::vector<std::vector<int32_t>> rowSeeds;
     std::vector<int32_t> deferred[4];
@@ -72,12 +72,14 @@ Scratch& scratch() {
 
 // Row kernels, built for AVX-512, AVX2 + FMA and baseline x86-64 (util/simd_dispatch.h).
 // Quality of one inner row: q = largest wrapped difference to a valid 4-neighbour (0.5 when
-// none is valid or the pixel is masked). Branch-free.
+// none is valid or the pixel is masked). Branch-free. The differences themselves are not kept:
+// the fill recomputes the few it needs from the phases (see wrappedStep), which costs less
+// than writing two frame-sized float maps.
 SL_SIMD_INLINE void qualityRowBody(const float* __restrict cr, const float* __restrict up,
                                    const float* __restrict dn, const uchar* __restrict v,
                                    const uchar* __restrict vu, const uchar* __restrict vd, int w, float s,
-                                   float* __restrict q, float* __restrict dh, float* __restrict dv) {
-    // cr, up, dn: the wrapped coordinate (px) of this row and its neighbours; s = cycles per px.
+                                   float* __restrict q) {
+    // cr, up, dn: the wrapped phase of this row and its neighbours; s = cycles per unit.
     for (int x = 1; x < w - 1; ++x) {
         const float p = cr[x];
         const float sl = wrapHalf((p - cr[x - 1]) * s), su = wrapHalf((p - up[x]) * s);
@@ -91,8 +93,6 @@ SL_SIMD_INLINE void qualityRowBody(const float* __restrict cr, const float* __re
         const float worst = m1 > m2 ? m1 : m2;
         const float qq = worst < 0.f ? 0.5f : worst;
         q[x] = fc > 0.f ? qq : 0.5f;
-        dh[x] = sl;  // to the left neighbour
-        dv[x] = su;  // to the upper neighbour
     }
 }
 // Quality and state of one inner row in one pass: qualityRowBody, then the pixel's quality level
@@ -101,9 +101,9 @@ SL_SIMD_INLINE void qualityRowBody(const float* __restrict cr, const float* __re
 SL_SIMD_INLINE void qualityLevelRowBody(const float* __restrict cr, const float* __restrict up,
                                         const float* __restrict dn, const uchar* __restrict v,
                                         const uchar* __restrict vu, const uchar* __restrict vd, int w, float s,
-                                        float* __restrict q, float* __restrict dh, float* __restrict dv, float t0,
+                                        float* __restrict q, float t0,
                                         float t1, float t2, uchar* __restrict st, int8_t* __restrict jump) {
-    qualityRowBody(cr, up, dn, v, vu, vd, w, s, q, dh, dv);
+    qualityRowBody(cr, up, dn, v, vu, vd, w, s, q);
     for (int x = 1; x < w - 1; ++x) {
         const float qq = q[x];
         const int l = (qq > t0) + (qq > t1) + (qq > t2);
@@ -115,8 +115,8 @@ SL_SIMD_INLINE void qualityLevelRowBody(const float* __restrict cr, const float*
 #define SL_QROW_ARGS                                                                              \
     const float *__restrict cr, const float *__restrict up, const float *__restrict dn,          \
         const uchar *__restrict v, const uchar *__restrict vu, const uchar *__restrict vd, int w, \
-        float s, float *__restrict q, float *__restrict dh, float *__restrict dv
-#define SL_QROW_CALL cr, up, dn, v, vu, vd, w, s, q, dh, dv
+        float s, float *__restrict q
+#define SL_QROW_CALL cr, up, dn, v, vu, vd, w, s, q
 SL_SIMD_DISPATCH(void, qualityRow, (SL_QROW_ARGS), (SL_QROW_CALL))
 // Histogram bin of each unwrapped pixel: floor(U) + 64, clamped to [0, 126]; 127 when the pixel
 // was not unwrapped.
@@ -191,8 +191,6 @@ __attribute__((target("avx2,fma"))) void qualityLevelRowAvx2(SL_QROW_ARGS, float
         const __m256 vc = valid8(v + x);
         const __m256 qv = _mm256_blendv_ps(half, qq, vc);
         _mm256_storeu_ps(q + x, qv);
-        _mm256_storeu_ps(dh + x, sl);
-        _mm256_storeu_ps(dv + x, su);
         // Level: q above none, one, two or all three thresholds (each compare is −1).
         const __m256i above = _mm256_add_epi32(
             _mm256_add_epi32(_mm256_castps_si256(_mm256_cmp_ps(qv, T0, _CMP_GT_OQ)),
@@ -208,8 +206,8 @@ __attribute__((target("avx2,fma"))) void qualityLevelRowAvx2(SL_QROW_ARGS, float
     }
     if (x < w - 1) {
         const int o = x - 1;  // the body covers its pixels 1 .. w' − 2
-        qualityLevelRowBody(cr + o, up + o, dn + o, v + o, vu + o, vd + o, w - o, s, q + o, dh + o, dv + o, t0, t1,
-                            t2, st + o, jump + o);
+        qualityLevelRowBody(cr + o, up + o, dn + o, v + o, vu + o, vd + o, w - o, s, q + o, t0, t1, t2, st + o,
+                            jump + o);
     }
 }
 #pragma GCC pop_options
@@ -219,12 +217,16 @@ SL_SIMD_DISPATCH_HAND_AVX2(void, qualityLevelRow,
                             int8_t* __restrict jump),
                            (SL_QROW_CALL, t0, t1, t2, st, jump))
 
-// One level of the fill (pointers by value, so the compiler keeps them in registers).
+// The step from an unwrapped pixel's phase u to a neighbour's phase v (cycles): the wrapped
+// difference, in [−½, ½]. Both hold their wrapped phase plus an integer (v is still wrapped or
+// was unwrapped before), so no unwrapped value drifts from its wrapped phase by round-off.
+inline float wrappedStep(float v, float u) { return wrapHalf(v - u); }
+
+// One level of the fill (pointers by value, so the compiler keeps them in registers). U holds
+// the phase in cycles: wrapped where the pixel is still to unwrap, unwrapped where it is done.
 struct FillLevel {
     uchar* st;
     float* U;
-    const float* dh;  // wrapped difference to the left neighbour
-    const float* dv;  // wrapped difference to the upper neighbour
     int32_t w;
     int level;
     std::vector<int32_t>* deferred;  // [4]
@@ -237,9 +239,7 @@ struct FillLevel {
 long scanRow(const FillLevel& f, int32_t x0, int32_t x1, int32_t off, std::vector<int32_t>& out) {
     uchar* const st = f.st;
     float* const U = f.U;
-    const float *const dh = f.dh, *const dv = f.dv;
     const int L = f.level;
-    const bool down = off > 0;
     long pushed = 0;
     bool inRun = false;
     for (int32_t i = x0; i <= x1; ++i) {
@@ -260,8 +260,8 @@ long scanRow(const FillLevel& f, int32_t x0, int32_t x1, int32_t off, std::vecto
             inRun = false;
             continue;
         }
-        if (c <= L && inRun && std::fabs(dh[j]) <= kMaxStep) continue;
-        const float d = down ? dv[j] : -dv[i];
+        if (c <= L && inRun && std::fabs(wrappedStep(U[j], U[j - 1])) <= kMaxStep) continue;
+        const float d = wrappedStep(U[j], U[i]);
         if (std::fabs(d) > kMaxStep) {
             inRun = false;
             continue;
@@ -288,7 +288,6 @@ long fillRow(const FillLevel& f, std::vector<int32_t>& seeds, std::vector<int32_
              std::vector<int32_t>& below) {
     uchar* const st = f.st;
     float* const U = f.U;
-    const float* const dh = f.dh;
     const int L = f.level;
     long pushed = 0;
     while (!seeds.empty()) {
@@ -299,7 +298,7 @@ long fillRow(const FillLevel& f, std::vector<int32_t>& seeds, std::vector<int32_
         for (;;) {
             const int32_t j = x0 - 1;
             const int c = st[j];
-            const float d = -dh[x0];
+            const float d = wrappedStep(U[j], u);
             if (c > 3 || std::fabs(d) > kMaxStep) break;
             u += d;
             U[j] = u;
@@ -315,7 +314,7 @@ long fillRow(const FillLevel& f, std::vector<int32_t>& seeds, std::vector<int32_
         for (;;) {
             const int32_t j = x1 + 1;
             const int c = st[j];
-            const float d = dh[j];
+            const float d = wrappedStep(U[j], u);
             if (c > 3 || std::fabs(d) > kMaxStep) break;
             u += d;
             U[j] = u;
@@ -344,8 +343,8 @@ long fillRow(const FillLevel& f, std::vector<int32_t>& seeds, std::vector<int32_
 // defers the worse pixels exactly as the per-pixel fill of level 0 would.
 
 // Returns false (nothing changed) when the seed is not a level-0 pixel.
-bool fillLevelZeroByRuns(float* U, const float* dv, const int8_t* jump, uchar* st, int w, int h, float toCycles,
-                         int32_t seed, RunSet& rs, std::vector<std::vector<int32_t>>& rows, long& pending) {
+bool fillLevelZeroByRuns(float* U, const int8_t* jump, uchar* st, int w, int h, int32_t seed, RunSet& rs,
+                         std::vector<std::vector<int32_t>>& rows, long& pending) {
     if (st[seed] != 0) return false;
     rs.x0.clear(), rs.x1.clear(), rs.parent.clear(), rs.pot.clear();
     rs.rowStart.assign(h + 1, 0);
@@ -353,7 +352,7 @@ bool fillLevelZeroByRuns(float* U, const float* dv, const int8_t* jump, uchar* s
         rs.rowStart[y] = static_cast<int32_t>(rs.x0.size());
         const long r = static_cast<long>(y) * w;
         const uchar* sr = st + r;
-        float* ur = U + r;  // the coordinate in px, replaced by U in cycles along each run
+        float* ur = U + r;  // the wrapped phase, unwrapped along each run
         const int8_t* jr = jump + r;
         for (int x = 1; x < w - 1;) {
             uint64_t word;
@@ -370,8 +369,7 @@ bool fillLevelZeroByRuns(float* U, const float* dv, const int8_t* jump, uchar* s
             }
             // A run starts at x; U = u + n, n = −(jumps since the start). The ring is kMasked,
             // so the run ends inside the row.
-            const int32_t x0 = x;
-            ur[x++] *= toCycles;
+            const int32_t x0 = x++;
             float n = 0.f;
             while (sr[x] == 0) {
                 if (x + 8 <= w) {  // eight level-0 pixels without a jump
@@ -379,13 +377,14 @@ bool fillLevelZeroByRuns(float* U, const float* dv, const int8_t* jump, uchar* s
                     std::memcpy(&word, sr + x, 8);
                     std::memcpy(&j8, jr + x, 8);
                     if ((word | j8) == 0) {
-                        for (int i = 0; i < 8; ++i) ur[x + i] = ur[x + i] * toCycles + n;
+                        if (n != 0.f)
+                            for (int i = 0; i < 8; ++i) ur[x + i] += n;
                         x += 8;
                         continue;
                     }
                 }
                 n -= static_cast<float>(jr[x]);
-                ur[x] = ur[x] * toCycles + n;
+                ur[x] += n;
                 ++x;
             }
             const int32_t id = static_cast<int32_t>(rs.x0.size());
@@ -401,8 +400,9 @@ bool fillLevelZeroByRuns(float* U, const float* dv, const int8_t* jump, uchar* s
             for (int32_t c = a; c < aEnd && rs.x0[c] <= rs.x1[b]; ++c) {
                 const int32_t x = std::max(rs.x0[b], rs.x0[c]);
                 const long i = r + x;
-                // potential(b) − potential(c) = k makes U(b) − U(c) the wrapped difference dv.
-                const int32_t k = static_cast<int32_t>(kernels::roundNearest(dv[i] - (U[i] - U[i - w])));
+                // potential(b) − potential(c) = k makes U(b) − U(c) the wrapped difference.
+                const float du = U[i] - U[i - w];
+                const int32_t k = static_cast<int32_t>(kernels::roundNearest(wrappedStep(U[i], U[i - w]) - du));
                 int32_t pb, pc;
                 const int32_t rb = rs.find(b, pb), rc = rs.find(c, pc);
                 if (rb != rc) rs.parent[rb] = rc, rs.pot[rb] = k + pc - pb;
@@ -456,9 +456,10 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     PhaseChainOptions o;
     o.shadingScale = 3.0f;
     o.minAmplitude = 25.0f / 3.0f;
-    // Wrapped phase, shading and modulation mask from the shared kernel (one period = one
-    // "absolute" group here; the coordinate is φ·p/2π).
-    AxisMaps m = decodePhaseChain(frames, {{0, kernels::StepWeights::uniform(3), period}}, a, o);
+    // Wrapped phase, shading and modulation mask from the shared kernel: one group of "period"
+    // 1, so the coordinate is the wrapped phase in cycles, φ/2π, which the fill then unwraps in
+    // place (the chain's screen-edge test cannot fire on a coordinate below 1).
+    AxisMaps m = decodePhaseChain(frames, {{0, kernels::StepWeights::uniform(3), 1.0}}, a, o);
     const int w = m.coord.cols, h = m.coord.rows;
     const long P = static_cast<long>(w) * h;
     // The outermost pixel ring is dropped, so every valid pixel has four in-image neighbours
@@ -468,28 +469,18 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     m.mask.col(0).setTo(0);
     m.mask.col(w - 1).setTo(0);
     const uchar* valid = m.mask.ptr<uchar>();
-    float* coord = m.coord.ptr<float>();  // continuous (freshly allocated)
+    float* coord = m.coord.ptr<float>();  // continuous (freshly allocated); cycles
 
     Scratch& sc = scratch();
     sc.state.resize(P);
     uchar* st = sc.state.data();
-    // Phases are handled in cycles: coordinate / period.
-    const float toCycles = static_cast<float>(1.0 / period);
-
-    // Quality (cycles, lower is better; 0.5 on the ring and at masked pixels) and the wrapped
-    // differences to the left and upper neighbours, which the fill then only reads.
-    sc.dh.resize(P);
-    sc.dv.resize(P);
+    // Quality (cycles, lower is better; 0.5 on the ring and at masked pixels).
     sc.jump.resize(P);
     int8_t* jump = sc.jump.data();  // read only inside level-0 runs, which the ring bounds
-    float *dh = sc.dh.data(), *dv = sc.dv.data();
-    std::fill(dh, dh + w, 0.f), std::fill(dh + P - w, dh + P, 0.f);
-    std::fill(dv, dv + w, 0.f), std::fill(dv + P - w, dv + P, 0.f);
     std::fill(st, st + w, kMasked), std::fill(st + P - w, st + P, kMasked);
     auto quality = [&](int y, float* q) {  // q: w values; the ring columns are set here
         const long r = static_cast<long>(y) * w;
-        qualityRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w, toCycles, q,
-                   dh + r, dv + r);
+        qualityRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w, 1.0f, q);
         q[0] = q[w - 1] = 0.5f;
     };
     // Levels at mean, +1σ, +2σ of the valid pixels' quality, from every 8th row (kSample), but
@@ -519,10 +510,9 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         std::vector<float> q(w);
         for (int y = 1; y < h - 1; ++y) {
             const long r = static_cast<long>(y) * w;
-            qualityLevelRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w,
-                            toCycles, q.data(), dh + r, dv + r, t0, t1, t2, st + r, jump + r);
+            qualityLevelRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w, 1.0f,
+                            q.data(), t0, t1, t2, st + r, jump + r);
             st[r] = st[r + w - 1] = kMasked;
-            dh[r] = dh[r + w - 1] = dv[r] = dv[r + w - 1] = 0.f;
         }
     }
 
@@ -594,9 +584,8 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         for (auto& d : sc.deferred) d.clear();
         long pending = 0;
         const int32_t s = static_cast<int32_t>(seed);
-        if (t0 > kMaxStep || !fillLevelZeroByRuns(U, dv, sc.jump.data(), st, w, h, toCycles, s, sc.runs, rows, pending)) {
-            U[s] = coord[s] * toCycles;  // U is written over coord
-            st[s] = kDone;
+        if (t0 > kMaxStep || !fillLevelZeroByRuns(U, sc.jump.data(), st, w, h, s, sc.runs, rows, pending)) {
+            st[s] = kDone;  // U is coord: the seed keeps its wrapped phase
             rows[s / w].push_back(s), ++pending;
         }
         for (int level = 0; level < 4; ++level) {
@@ -604,7 +593,7 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
                 st[j] = kDone;
                 rows[j / w].push_back(j), ++pending;
             }
-            const FillLevel f{st, U, dh, dv, w, level, sc.deferred};
+            const FillLevel f{st, U, w, level, sc.deferred};
             auto processRow = [&](int y) {
                 if (rows[y].empty()) return;
                 pending -= static_cast<long>(rows[y].size());

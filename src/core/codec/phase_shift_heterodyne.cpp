@@ -1,5 +1,6 @@
 #include "core/codec/phase_shift_heterodyne.h"
 
+#include "core/codec/avx2_math.h"
 #include "core/codec/phase_chain.h"
 #include "core/error.h"
 #include "core/util/simd_dispatch.h"
@@ -39,10 +40,46 @@ SL_SIMD_INLINE void coarseRowBody(const float* __restrict p1, const float* __res
         mask[i] = ok ? mask[i] : 0;
     }
 }
-SL_SIMD_DISPATCH(void, coarseRow,
-                 (const float* p1, const float* p2, const float* p3, float length, int beat12, int n, float* coarse,
-                  uchar* mask),
-                 (p1, p2, p3, length, beat12, n, coarse, mask))
+#if defined(SL_HAVE_AVX2_KERNELS)
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=fast")
+// x + 2π where x < 0.
+__attribute__((target("avx2,fma"), always_inline)) inline __m256 wrap8(__m256 x) {
+    return _mm256_add_ps(x, _mm256_and_ps(_mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_LT_OQ),
+                                          _mm256_set1_ps(kernels::kTwoPi)));
+}
+// coarseRowBody in AVX2: four interleaved blocks, the beat-12 unwrapping by avx2::unwrap8 (the
+// beat of beats b in beat-12 periods plays the coarse coordinate).
+__attribute__((target("avx2,fma"))) void coarseRowAvx2(const float* p1, const float* p2, const float* p3,
+                                                       float length, int beat12, int n, float* coarse, uchar* mask) {
+    const __m256 inv2pi = _mm256_set1_ps(1.0f / kernels::kTwoPi);
+    const __m256 beats = _mm256_set1_ps(static_cast<float>(beat12) / kernels::kTwoPi);
+    const __m256 period = _mm256_set1_ps(length / static_cast<float>(beat12));
+    const __m256 maxK = _mm256_set1_ps(static_cast<float>(beat12 - 1));
+    constexpr int U = 4;
+    int i = 0;
+    for (; i + 8 * U <= n; i += 8 * U) {
+        __m256 ok[U];
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const int o = i + 8 * j;
+            const __m256 a = _mm256_loadu_ps(p1 + o), b = _mm256_loadu_ps(p2 + o), c = _mm256_loadu_ps(p3 + o);
+            const __m256 b12 = wrap8(_mm256_sub_ps(a, b));
+            const __m256 bb = wrap8(_mm256_sub_ps(b12, wrap8(_mm256_sub_ps(b, c))));
+            _mm256_storeu_ps(coarse + o,
+                             avx2::unwrap8(_mm256_mul_ps(b12, inv2pi), bb, beats, period, maxK, ok[j]));
+        }
+        __m256i* mp = reinterpret_cast<__m256i*>(mask + i);
+        _mm256_storeu_si256(mp, _mm256_and_si256(avx2::packMask32(ok), _mm256_loadu_si256(mp)));
+    }
+    if (i < n) coarseRowBody(p1 + i, p2 + i, p3 + i, length, beat12, n - i, coarse + i, mask + i);
+}
+#pragma GCC pop_options
+#endif
+SL_SIMD_DISPATCH_HAND_AVX2(void, coarseRow,
+                           (const float* p1, const float* p2, const float* p3, float length, int beat12, int n,
+                            float* coarse, uchar* mask),
+                           (p1, p2, p3, length, beat12, n, coarse, mask))
 }  // namespace
 
 PhaseShiftHeterodyneEncoder::PhaseShiftHeterodyneEncoder(const CodecParams& p, PhaseShiftHeterodyneOptions o)
