@@ -65,7 +65,9 @@ struct Scratch {
     RunSet runs;
     std::vector<int8_t> jump;
 };
-Scratch& scratch() {
+// Not inlined: inlined, the thread-local address is recomputed (a __tls_get_addr call) inside
+// the fill's loops instead of being kept.
+__attribute__((noinline)) Scratch& scratch() {
     thread_local Scratch s;
     return s;
 }
@@ -117,7 +119,6 @@ SL_SIMD_INLINE void qualityLevelRowBody(const float* __restrict cr, const float*
         const uchar *__restrict v, const uchar *__restrict vu, const uchar *__restrict vd, int w, \
         float s, float *__restrict q
 #define SL_QROW_CALL cr, up, dn, v, vu, vd, w, s, q
-SL_SIMD_DISPATCH(void, qualityRow, (SL_QROW_ARGS), (SL_QROW_CALL))
 // Histogram bin of each unwrapped pixel: floor(U) + 64, clamped to [0, 126]; 127 when the pixel
 // was not unwrapped.
 SL_SIMD_INLINE void binBody(const float* __restrict U, const uchar* __restrict st, int n, uchar* __restrict bin) {
@@ -422,7 +423,8 @@ bool fillLevelZeroByRuns(float* U, const int8_t* jump, uchar* st, int w, int h, 
             int32_t pb;
             if (rs.find(b, pb) != root) continue;
             const float off = static_cast<float>(pb - pSeed);
-            for (int32_t x = rs.x0[b]; x <= rs.x1[b]; ++x) U[r + x] += off;
+            if (off != 0.f)
+                for (int32_t x = rs.x0[b]; x <= rs.x1[b]; ++x) U[r + x] += off;
             std::memset(st + r + rs.x0[b], kDone, rs.x1[b] - rs.x0[b] + 1);
         }
     }
@@ -478,9 +480,14 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     sc.jump.resize(P);
     int8_t* jump = sc.jump.data();  // read only inside level-0 runs, which the ring bounds
     std::fill(st, st + w, kMasked), std::fill(st + P - w, st + P, kMasked);
-    auto quality = [&](int y, float* q) {  // q: w values; the ring columns are set here
+    // Quality of one row into q (w values; the ring columns are set here), by the hand-written
+    // kernel, whose levels and jumps go to a scratch row.
+    std::vector<uchar> levelScratch(w);
+    std::vector<int8_t> jumpScratch(w);
+    auto quality = [&](int y, float* q) {
         const long r = static_cast<long>(y) * w;
-        qualityRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w, 1.0f, q);
+        qualityLevelRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w, 1.0f,
+                        q, 0.f, 0.f, 0.f, levelScratch.data(), jumpScratch.data());
         q[0] = q[w - 1] = 0.5f;
     };
     // Levels at mean, +1σ, +2σ of the valid pixels' quality, from every 8th row (kSample), but
@@ -530,7 +537,15 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
             std::fill(blockSum.begin(), blockSum.end(), 0.f);
             for (int i = i0; i < i1; ++i) {
                 const float* q = qs + static_cast<long>(i) * w;
-                for (int x = 0; x < w; ++x) blockSum[x / kBlock] += q[x];
+                for (int bx = 0; bx < bw; ++bx) {
+                    const int x0 = bx * kBlock, x1 = std::min(w, x0 + kBlock);
+                    float part[4] = {0.f, 0.f, 0.f, 0.f};  // four chains: the compiler keeps the order
+                    int x = x0;
+                    for (; x + 4 <= x1; x += 4)
+                        for (int k = 0; k < 4; ++k) part[k] += q[x + k];
+                    for (; x < x1; ++x) part[0] += q[x];
+                    blockSum[bx] += (part[0] + part[1]) + (part[2] + part[3]);
+                }
             }
             for (int bx = 0; bx < bw; ++bx) {
                 const int x0 = bx * kBlock, x1 = std::min(w, x0 + kBlock);
