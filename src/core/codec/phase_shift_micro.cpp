@@ -403,99 +403,132 @@ void microPassBBase(const uchar* const* I, const MicroTables& tab, int n, const 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #pragma GCC push_options
 #pragma GCC optimize("fp-contract=fast")
-__attribute__((target("avx2,fma"), always_inline)) inline __m256i hmaxKey(__m256i m) {
-    __m256i t = _mm256_max_epi32(m, _mm256_permute2x128_si256(m, m, 1));
-    t = _mm256_max_epi32(t, _mm256_shuffle_epi32(t, _MM_SHUFFLE(1, 0, 3, 2)));
-    return _mm256_max_epi32(t, _mm256_shuffle_epi32(t, _MM_SHUFFLE(2, 3, 0, 1)));
-}
 inline float keyToFloat(int key) {  // keys are non-negative scores with the index in bits 0-4
     float f;
     std::memcpy(&f, &key, sizeof f);
     return f;
 }
-// Pass B with AVX2 / AVX-512: the scores of all candidates of one pixel in KP/8 (KP/16)
-// registers. Scores become order-preserving integer keys with the candidate index in the low 5
-// bits (2⁻¹⁸ of the score, far below the margin test's resolution): top two per lane, then
-// across lanes, with no index search.
+// Pass B with AVX2 or AVX-512 VNNI on int16 pairs: Σ_i y_i·t_ik with the tables scaled by 2¹⁴
+// (error below 10⁻⁴ DN): per eight candidates five loads and pair products (vpmaddwd and an add,
+// or one VNNI dot product) instead of nine loads and FMAs, from tables half the size (a pixel's
+// candidates come from L2: the float tables of the 128 bins fill 150 kB). With AVX2 this is
+// ~5 % of the whole decode faster than the float kernel it replaced.
+// The scores of one pixel from its pair sums acc (R registers of 8 candidates), as
+// order-preserving integer keys with the candidate index in the low 5 bits (2⁻¹⁸ of the score,
+// far below the margin test's resolution): top two per lane, then across lanes, with no index
+// search. Writes k, score 1 and score 2 of pixel x.
 template <int KP>
-__attribute__((target("avx2,fma"))) void microPassBAvx2T(const MicroTables& tab, int n, const RowBuffers& r) {
+__attribute__((target("avx2,fma"), always_inline)) inline void storeTopTwo(const MicroTables& tab, size_t o,
+                                                                           const __m256i* acc, int x,
+                                                                           const RowBuffers& r) {
     constexpr int R = KP / 8;
     const __m256i lowest = _mm256_set1_epi32(INT32_MIN), clear5 = _mm256_set1_epi32(~31);
-    __m256i idx[R];
-    for (int j = 0; j < R; ++j) idx[j] = _mm256_setr_epi32(8 * j, 8 * j + 1, 8 * j + 2, 8 * j + 3, 8 * j + 4, 8 * j + 5, 8 * j + 6, 8 * j + 7);
-    const float *Ts = tab.Ts.data(), *St = tab.St.data(), *invDen = tab.invDen.data();
-    const float* y[9];
-    for (int i = 0; i < 9; ++i) y[i] = r.y[i];
-    const float *meanRow = r.mean, *bRow = r.B;
-    const int* binRow = r.bin;
-    const uchar* valid = r.valid;
-    int* kOut = r.k;
-    float *s1Out = r.s1, *s2Out = r.s2;
-    for (int x = 0; x < n; ++x) {
-        if (!valid[x]) {
-            kOut[x] = 0, s1Out[x] = 0, s2Out[x] = 0;
-            continue;
+    const float *St = tab.St.data(), *invDen = tab.invDen.data();
+    const __m256 scale = _mm256_set1_ps(1.0f / 16384);
+    const __m256 mean = _mm256_set1_ps(r.mean[x]), s3 = _mm256_set1_ps(1.5f * r.B[x]);
+    __m256i key[R];
+    for (int j = 0; j < R; ++j) {
+        const __m256 q = _mm256_fmadd_ps(_mm256_cvtepi32_ps(acc[j]), scale,
+                                         _mm256_fnmadd_ps(_mm256_loadu_ps(St + o + 8 * j), mean, s3));
+        const __m256 qp = _mm256_max_ps(q, _mm256_setzero_ps());
+        const __m256 v = _mm256_mul_ps(_mm256_mul_ps(qp, qp), _mm256_loadu_ps(invDen + o + 8 * j));
+        const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(8 * j), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+        key[j] = _mm256_or_si256(_mm256_and_si256(_mm256_castps_si256(v), clear5), idx);
+    }
+    // Top two per lane: pairs of registers first, then their merges (a tree, not a chain).
+    __m256i k1, k2;
+    if (R == 1) {
+        k1 = key[0], k2 = lowest;
+    } else {
+        __m256i t1[R / 2], t2[R / 2];
+        for (int j = 0; j < R / 2; ++j)
+            t1[j] = _mm256_max_epi32(key[2 * j], key[2 * j + 1]), t2[j] = _mm256_min_epi32(key[2 * j], key[2 * j + 1]);
+        k1 = t1[0], k2 = t2[0];
+        for (int j = 1; j < R / 2; ++j) {
+            k2 = _mm256_max_epi32(_mm256_min_epi32(k1, t1[j]), _mm256_max_epi32(k2, t2[j]));
+            k1 = _mm256_max_epi32(k1, t1[j]);
         }
-        const size_t o = static_cast<size_t>(binRow[x]) * KP;
-        const float* T = Ts + o * 9;
-        const __m256 mean = _mm256_set1_ps(meanRow[x]), s3 = _mm256_set1_ps(1.5f * bRow[x]);
-        __m256 q[R];
-        for (int j = 0; j < R; ++j) q[j] = _mm256_fnmadd_ps(_mm256_loadu_ps(St + o + 8 * j), mean, s3);
-        for (int i = 0; i < 9; ++i) {
-            const __m256 yv = _mm256_broadcast_ss(y[i] + x);
-            for (int j = 0; j < R; ++j) q[j] = _mm256_fmadd_ps(yv, _mm256_loadu_ps(T + i * KP + 8 * j), q[j]);
+        if (R % 2) {
+            k2 = _mm256_max_epi32(k2, _mm256_min_epi32(k1, key[R - 1]));
+            k1 = _mm256_max_epi32(k1, key[R - 1]);
         }
-        __m256i k1 = lowest, k2 = lowest;
-        for (int j = 0; j < R; ++j) {
-            // q ≤ 0 (a negative gain) is no fit: score 0, like the padding (invDen = 0).
-            const __m256 qp = _mm256_max_ps(q[j], _mm256_setzero_ps());
-            const __m256 v = _mm256_mul_ps(_mm256_mul_ps(qp, qp), _mm256_loadu_ps(invDen + o + 8 * j));
-            // Non-negative floats order like their bit patterns.
-            const __m256i key = _mm256_or_si256(_mm256_and_si256(_mm256_castps_si256(v), clear5), idx[j]);
-            k2 = _mm256_max_epi32(k2, _mm256_min_epi32(k1, key));
-            k1 = _mm256_max_epi32(k1, key);
+    }
+    // Top two across lanes in one tree: (a1, a2) ∪ (b1, b2) → (max(a1, b1), max(min(a1, b1), a2, b2)).
+    {
+        __m256i b1v = _mm256_permute2x128_si256(k1, k1, 1), b2v = _mm256_permute2x128_si256(k2, k2, 1);
+        k2 = _mm256_max_epi32(_mm256_min_epi32(k1, b1v), _mm256_max_epi32(k2, b2v));
+        k1 = _mm256_max_epi32(k1, b1v);
+        b1v = _mm256_shuffle_epi32(k1, _MM_SHUFFLE(1, 0, 3, 2)), b2v = _mm256_shuffle_epi32(k2, _MM_SHUFFLE(1, 0, 3, 2));
+        k2 = _mm256_max_epi32(_mm256_min_epi32(k1, b1v), _mm256_max_epi32(k2, b2v));
+        k1 = _mm256_max_epi32(k1, b1v);
+        b1v = _mm256_shuffle_epi32(k1, _MM_SHUFFLE(2, 3, 0, 1)), b2v = _mm256_shuffle_epi32(k2, _MM_SHUFFLE(2, 3, 0, 1));
+        k2 = _mm256_max_epi32(_mm256_min_epi32(k1, b1v), _mm256_max_epi32(k2, b2v));
+        k1 = _mm256_max_epi32(k1, b1v);
+    }
+    const int b1 = _mm256_cvtsi256_si32(k1);
+    const int b2 = _mm256_cvtsi256_si32(k2);
+    r.k[x] = b1 & 31;
+    r.s1[x] = keyToFloat(b1);
+    r.s2[x] = keyToFloat(b2);
+}
+// U valid pixels xs[0..U) with vpmaddwd: the products of one pair need no accumulation chain
+// (the add has latency 1), and two pixels side by side keep the core busy through each one's
+// reduction tree.
+template <int KP, int U>
+__attribute__((target("avx2,fma"), always_inline)) inline void maddScores(const MicroTables& tab, const RowBuffers& r,
+                                                                          const int* xs) {
+    constexpr int R = KP / 8;
+    size_t o[U];
+    const int16_t* T[U];
+    __m256i acc[U][R];
+    for (int u = 0; u < U; ++u) {
+        o[u] = static_cast<size_t>(r.bin[xs[u]]) * KP;
+        T[u] = tab.Tq.data() + o[u] * 10;
+        for (int j = 0; j < R; ++j) acc[u][j] = _mm256_setzero_si256();
+    }
+    for (int p = 0; p < 5; ++p)
+        for (int u = 0; u < U; ++u) {
+            const __m256i yv = _mm256_set1_epi32(r.yp[p][xs[u]]);
+            for (int j = 0; j < R; ++j) {
+                const __m256i t = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(T[u] + (p * KP + 8 * j) * 2));
+                acc[u][j] = _mm256_add_epi32(acc[u][j], _mm256_madd_epi16(yv, t));
+            }
         }
-        // Across lanes: the best key, then the best of the other lanes and of the runners-up.
-        const __m256i best = hmaxKey(k1);
-        const __m256i rest = _mm256_blendv_epi8(k1, lowest, _mm256_cmpeq_epi32(k1, best));
-        const int b1 = _mm256_cvtsi256_si32(best);
-        const int b2 = _mm256_cvtsi256_si32(hmaxKey(_mm256_max_epi32(rest, k2)));
-        kOut[x] = b1 & 31;
-        s1Out[x] = keyToFloat(b1);
-        s2Out[x] = keyToFloat(b2);
+    for (int u = 0; u < U; ++u) storeTopTwo<KP>(tab, o[u], acc[u], xs[u], r);
+}
+template <int KP>
+__attribute__((target("avx2,fma"))) void microPassBMaddT(const MicroTables& tab, int n, const RowBuffers& r) {
+    constexpr int kBlock = 256;
+    int xs[kBlock];
+    for (int b0 = 0; b0 < n; b0 += kBlock) {
+        const int b1 = std::min(n, b0 + kBlock);
+        int m = 0;
+        for (int x = b0; x < b1; ++x) {
+            xs[m] = x;
+            m += r.valid[x] != 0;
+            r.k[x] = 0, r.s1[x] = 0, r.s2[x] = 0;
+        }
+        int i = 0;
+        for (; i + 2 <= m; i += 2) maddScores<KP, 2>(tab, r, xs + i);
+        if (i < m) maddScores<KP, 1>(tab, r, xs + i);
     }
 }
-// Pass B with AVX-512 VNNI on 256-bit vectors: Σ_i y_i·t_ik as int16 pairs (tables scaled by 2¹⁴,
-// error below 10⁻⁴ DN), five dot-product instructions per eight candidates instead of nine FMAs.
 template <int KP>
 __attribute__((target("avx2,fma,avx512f,avx512vl,avx512vnni"))) void microPassBVnniT(const MicroTables& tab, int n,
                                                                                    const RowBuffers& r) {
     constexpr int R = KP / 8;
-    const __m256i lowest = _mm256_set1_epi32(INT32_MIN), clear5 = _mm256_set1_epi32(~31);
-    __m256i idx[R];
-    for (int j = 0; j < R; ++j) idx[j] = _mm256_setr_epi32(8 * j, 8 * j + 1, 8 * j + 2, 8 * j + 3, 8 * j + 4, 8 * j + 5, 8 * j + 6, 8 * j + 7);
     const int16_t* Tq = tab.Tq.data();
-    const float *St = tab.St.data(), *invDen = tab.invDen.data();
-    const int32_t* yp[5];
-    for (int p = 0; p < 5; ++p) yp[p] = r.yp[p];
-    const float *meanRow = r.mean, *bRow = r.B;
-    const int* binRow = r.bin;
-    const uchar* valid = r.valid;
-    int* kOut = r.k;
-    float *s1Out = r.s1, *s2Out = r.s2;
-    const __m256 scale = _mm256_set1_ps(1.0f / 16384);
     for (int x = 0; x < n; ++x) {
-        if (!valid[x]) {
-            kOut[x] = 0, s1Out[x] = 0, s2Out[x] = 0;
+        if (!r.valid[x]) {
+            r.k[x] = 0, r.s1[x] = 0, r.s2[x] = 0;
             continue;
         }
-        const size_t o = static_cast<size_t>(binRow[x]) * KP;
+        const size_t o = static_cast<size_t>(r.bin[x]) * KP;
         const int16_t* T = Tq + o * 10;
-        // Two partial sums per register (shorter dependency chains).
         __m256i acc[R], acc2[R];
         for (int j = 0; j < R; ++j) acc[j] = _mm256_setzero_si256(), acc2[j] = _mm256_setzero_si256();
         for (int p = 0; p < 5; ++p) {
-            const __m256i yv = _mm256_set1_epi32(yp[p][x]);
+            const __m256i yv = _mm256_set1_epi32(r.yp[p][x]);
             for (int j = 0; j < R; ++j) {
                 const __m256i t = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(T + (p * KP + 8 * j) * 2));
                 if (p % 2) acc2[j] = _mm256_dpwssd_epi32(acc2[j], yv, t);
@@ -503,34 +536,7 @@ __attribute__((target("avx2,fma,avx512f,avx512vl,avx512vnni"))) void microPassBV
             }
         }
         for (int j = 0; j < R; ++j) acc[j] = _mm256_add_epi32(acc[j], acc2[j]);
-        const __m256 mean = _mm256_set1_ps(meanRow[x]), s3 = _mm256_set1_ps(1.5f * bRow[x]);
-        __m256i k1 = lowest, k2 = lowest;
-        for (int j = 0; j < R; ++j) {
-            const __m256 q = _mm256_fmadd_ps(_mm256_cvtepi32_ps(acc[j]), scale,
-                                             _mm256_fnmadd_ps(_mm256_loadu_ps(St + o + 8 * j), mean, s3));
-            const __m256 qp = _mm256_max_ps(q, _mm256_setzero_ps());
-            const __m256 v = _mm256_mul_ps(_mm256_mul_ps(qp, qp), _mm256_loadu_ps(invDen + o + 8 * j));
-            const __m256i key = _mm256_or_si256(_mm256_and_si256(_mm256_castps_si256(v), clear5), idx[j]);
-            k2 = _mm256_max_epi32(k2, _mm256_min_epi32(k1, key));
-            k1 = _mm256_max_epi32(k1, key);
-        }
-        // Top two across lanes in one tree: (a1, a2) ∪ (b1, b2) → (max(a1, b1), max(min(a1, b1), a2, b2)).
-        {
-            __m256i b1v = _mm256_permute2x128_si256(k1, k1, 1), b2v = _mm256_permute2x128_si256(k2, k2, 1);
-            k2 = _mm256_max_epi32(_mm256_min_epi32(k1, b1v), _mm256_max_epi32(k2, b2v));
-            k1 = _mm256_max_epi32(k1, b1v);
-            b1v = _mm256_shuffle_epi32(k1, _MM_SHUFFLE(1, 0, 3, 2)), b2v = _mm256_shuffle_epi32(k2, _MM_SHUFFLE(1, 0, 3, 2));
-            k2 = _mm256_max_epi32(_mm256_min_epi32(k1, b1v), _mm256_max_epi32(k2, b2v));
-            k1 = _mm256_max_epi32(k1, b1v);
-            b1v = _mm256_shuffle_epi32(k1, _MM_SHUFFLE(2, 3, 0, 1)), b2v = _mm256_shuffle_epi32(k2, _MM_SHUFFLE(2, 3, 0, 1));
-            k2 = _mm256_max_epi32(_mm256_min_epi32(k1, b1v), _mm256_max_epi32(k2, b2v));
-            k1 = _mm256_max_epi32(k1, b1v);
-        }
-        const int b1 = _mm256_cvtsi256_si32(k1);
-        const int b2 = _mm256_cvtsi256_si32(k2);
-        kOut[x] = b1 & 31;
-        s1Out[x] = keyToFloat(b1);
-        s2Out[x] = keyToFloat(b2);
+        storeTopTwo<KP>(tab, o, acc, x, r);
     }
 }
 bool haveVnni() {
@@ -550,10 +556,10 @@ void microPassB(const uchar* const* I, const MicroTables& tab, int n, const RowB
     if (level >= 2 && haveVnni() && tab.Kpad == 16) return microPassBVnniT<16>(tab, n, r);
     if (level >= 1) {
         switch (tab.Kpad) {
-            case 32: return microPassBAvx2T<32>(tab, n, r);
-            case 24: return microPassBAvx2T<24>(tab, n, r);
-            case 16: return microPassBAvx2T<16>(tab, n, r);
-            default: return microPassBAvx2T<8>(tab, n, r);
+            case 32: return microPassBMaddT<32>(tab, n, r);
+            case 24: return microPassBMaddT<24>(tab, n, r);
+            case 16: return microPassBMaddT<16>(tab, n, r);
+            default: return microPassBMaddT<8>(tab, n, r);
         }
     }
 #endif
