@@ -296,17 +296,26 @@ inline int bestTwoScores(const MicroTables& tab, int bin, const float* y, float 
 struct NoiseModel {
     float alpha = 0, beta = 1;  // one frame's variance α·I + β (DN²)
 };
-// sin and cos of 2π·t for any t (|error| < 3e-5), branch-free.
+// sin and cos of 2π·t for 0 ≤ t < 2²¹ (|error| < 3e-5), branch-free. The half turns q = round(2t)
+// come from the 1.5·2²³ rounding trick, whose sum also holds q's parity in its lowest mantissa
+// bit: an odd q flips both signs. No float-integer conversion (one per cycle at most on
+// common cores, three per call before).
 inline __attribute__((always_inline)) void sinCos2Pi(float t, float& sn, float& cs) {
-    const float q = kernels::roundNearest(2.0f * t);  // half turns
-    const float u = kernels::kTwoPi * (t - 0.5f * q);  // [−π/2, π/2]
+    const float magic = 12582912.f;
+    const float m = 2.0f * t + magic;
+    const float q = m - magic;                     // half turns
+    const float u = kernels::kPi * (2.0f * t - q);  // [−π/2, π/2]
     const float u2 = u * u;
     const float sp = u * (1.0f + u2 * (-1.0f / 6 + u2 * (1.0f / 120 + u2 * (-1.0f / 5040 + u2 * (1.0f / 362880)))));
     const float cp = 1.0f + u2 * (-0.5f + u2 * (1.0f / 24 + u2 * (-1.0f / 720 + u2 * (1.0f / 40320))));
-    const float odd = static_cast<float>(static_cast<int>(q) & 1);
-    const float sg = 1.0f - 2.0f * odd;
-    sn = sg * sp;
-    cs = sg * cp;
+    uint32_t mb, sb, cb;
+    std::memcpy(&mb, &m, 4);
+    std::memcpy(&sb, &sp, 4);
+    std::memcpy(&cb, &cp, 4);
+    const uint32_t flip = mb << 31;
+    sb ^= flip, cb ^= flip;
+    std::memcpy(&sn, &sb, 4);
+    std::memcpy(&cs, &cb, 4);
 }
 
 // The Gauss–Newton step on one row: u in/out; fail = 1 where the step failed. The three
