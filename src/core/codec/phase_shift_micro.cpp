@@ -480,46 +480,28 @@ __attribute__((target("avx2,fma"), always_inline)) inline void storeTopTwo(const
     r.s1[x] = keyToFloat(b1);
     r.s2[x] = keyToFloat(b2);
 }
-// U valid pixels xs[0..U) with vpmaddwd: the products of one pair need no accumulation chain
-// (the add has latency 1), and two pixels side by side keep the core busy through each one's
-// reduction tree.
-template <int KP, int U>
-__attribute__((target("avx2,fma"), always_inline)) inline void maddScores(const MicroTables& tab, const RowBuffers& r,
-                                                                          const int* xs) {
-    constexpr int R = KP / 8;
-    size_t o[U];
-    const int16_t* T[U];
-    __m256i acc[U][R];
-    for (int u = 0; u < U; ++u) {
-        o[u] = static_cast<size_t>(r.bin[xs[u]]) * KP;
-        T[u] = tab.Tq.data() + o[u] * 10;
-        for (int j = 0; j < R; ++j) acc[u][j] = _mm256_setzero_si256();
-    }
-    for (int p = 0; p < 5; ++p)
-        for (int u = 0; u < U; ++u) {
-            const __m256i yv = _mm256_set1_epi32(r.yp[p][xs[u]]);
-            for (int j = 0; j < R; ++j) {
-                const __m256i t = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(T[u] + (p * KP + 8 * j) * 2));
-                acc[u][j] = _mm256_add_epi32(acc[u][j], _mm256_madd_epi16(yv, t));
-            }
-        }
-    for (int u = 0; u < U; ++u) storeTopTwo<KP>(tab, o[u], acc[u], xs[u], r);
-}
+// The valid pixels of a row chunk with vpmaddwd; the products of a pair need no accumulation
+// chain (the add has latency 1). (Two pixels side by side were no faster: the compiler spills.)
 template <int KP>
 __attribute__((target("avx2,fma"))) void microPassBMaddT(const MicroTables& tab, int n, const RowBuffers& r) {
-    constexpr int kBlock = 256;
-    int xs[kBlock];
-    for (int b0 = 0; b0 < n; b0 += kBlock) {
-        const int b1 = std::min(n, b0 + kBlock);
-        int m = 0;
-        for (int x = b0; x < b1; ++x) {
-            xs[m] = x;
-            m += r.valid[x] != 0;
+    constexpr int R = KP / 8;
+    for (int x = 0; x < n; ++x) {
+        if (!r.valid[x]) {
             r.k[x] = 0, r.s1[x] = 0, r.s2[x] = 0;
+            continue;
         }
-        int i = 0;
-        for (; i + 2 <= m; i += 2) maddScores<KP, 2>(tab, r, xs + i);
-        if (i < m) maddScores<KP, 1>(tab, r, xs + i);
+        const size_t o = static_cast<size_t>(r.bin[x]) * KP;
+        const int16_t* T = tab.Tq.data() + o * 10;
+        __m256i acc[R];
+        for (int j = 0; j < R; ++j) acc[j] = _mm256_setzero_si256();
+        for (int p = 0; p < 5; ++p) {
+            const __m256i yv = _mm256_set1_epi32(r.yp[p][x]);
+            for (int j = 0; j < R; ++j) {
+                const __m256i t = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(T + (p * KP + 8 * j) * 2));
+                acc[j] = _mm256_add_epi32(acc[j], _mm256_madd_epi16(yv, t));
+            }
+        }
+        storeTopTwo<KP>(tab, o, acc, x, r);
     }
 }
 template <int KP>
