@@ -88,6 +88,81 @@ TEST(SimdLevels, FusedPhaseGroupMatchesTheReferenceAtEveryLevel) {
     }
 }
 
+// The cue variant: the same frames, the phase within its documented 5e-3 rad at every level
+// (the AVX2 build takes the coarse atan2), and the same saturation record.
+TEST(SimdLevels, CuePhaseGroupIsWithinItsBoundAtEveryLevel) {
+    LevelGuard g;
+    const int n = 1001;
+    for (int N : {3, 4, 8, 9}) {
+        const kernels::StepWeights w = kernels::StepWeights::uniform(N);
+        std::vector<std::vector<uchar>> f(N, std::vector<uchar>(n));
+        for (int i = 0; i < n; ++i)
+            for (int k = 0; k < N; ++k)
+                f[k][i] = static_cast<uchar>(std::lround(120 + 90 * std::cos(2 * CV_PI * (i / double(n) - k / double(N)))));
+        std::vector<const uchar*> rows(N);
+        for (int k = 0; k < N; ++k) rows[k] = f[k].data();
+        for (simd::Level level : levels()) {
+            simd::setMaxLevel(level);
+            std::vector<float> fine(n), cue(n);
+            std::vector<uchar> mxFine(n, 0), mxCue(n, 0);
+            kernels::phaseGroupRow(rows.data(), w, n, fine.data(), nullptr, nullptr, mxFine.data());
+            kernels::cuePhaseGroupRow(rows.data(), w, n, cue.data(), mxCue.data());
+            double worst = 0;
+            for (int i = 0; i < n; ++i) {
+                const double d = std::abs(double(cue[i]) - fine[i]);
+                worst = std::max(worst, std::min(d, 2 * CV_PI - d));
+                EXPECT_TRUE(cue[i] >= 0.f && cue[i] < kernels::kTwoPi) << i;
+            }
+            EXPECT_LT(worst, 5e-3) << N << " steps, " << simd::levelName(level);
+            EXPECT_EQ(mxCue, mxFine) << N << " steps, " << simd::levelName(level);
+        }
+    }
+}
+
+// The unwrapping rows at every level against a scalar reference of their rule, on a row long
+// enough for the vector loops and their tails, with coarse estimates on both sides of the
+// quarter-period test and period indices below 0, at 0, at maxK and above it.
+TEST(SimdLevels, UnwrappingRowsFollowTheirRuleAtEveryLevel) {
+    LevelGuard g;
+    const int n = 1003, maxK = 31;
+    const float period = 57.0f;
+    std::vector<float> phase(n), coarse(n), amp(n);
+    std::vector<uchar> maxSample(n);
+    for (int i = 0; i < n; ++i) {
+        const float truth = -80.0f + 1900.0f * i / n;  // k from −2 to 33
+        const float wrapped = truth - period * std::floor(truth / period);
+        phase[i] = kernels::kTwoPi * wrapped / period;
+        // Offsets of the coarse estimate from 0 to 0.4 periods, both signs.
+        coarse[i] = truth + period * 0.4f * std::sin(0.37f * i);
+        amp[i] = static_cast<float>(i % 40);
+        maxSample[i] = static_cast<uchar>(i % 17 == 0 ? 255 : 200);
+    }
+    for (simd::Level level : levels()) {
+        simd::setMaxLevel(level);
+        std::vector<float> out(n), coord(n);
+        std::vector<uchar> mask(n, 255), mask2(n, 255), shading(n);
+        for (int i = 0; i < n; i += 7) mask[i] = mask2[i] = 0;  // cleared pixels stay cleared
+        kernels::unwrapRow(phase.data(), coarse.data(), period, maxK, n, out.data(), mask.data());
+        kernels::unwrapFinishRow(phase.data(), coarse.data(), period, maxK, amp.data(), 10.0f, 2.0f,
+                                 maxSample.data(), 1824.0f, n, coord.data(), mask2.data(), shading.data());
+        int wrong = 0;
+        for (int i = 0; i < n; ++i) {
+            const double f = phase[i] / (2 * CV_PI), kr = coarse[i] / period - f, k = std::floor(kr + 0.5);
+            const double d = kr - k;
+            if (std::abs(std::abs(d) - 0.25) < 1e-4) continue;  // on the test's edge: either way
+            const bool ok = std::abs(d) < 0.25 && k >= 0 && k <= maxK && i % 7 != 0;
+            const double c = (f + k) * period;
+            wrong += (mask[i] != 0) != ok;
+            if (ok) wrong += std::abs(out[i] - c) > 1e-3;
+            const bool ok2 = ok && amp[i] > 10.0f && maxSample[i] < 255 && c < 1824.0 - 0.5;
+            wrong += (mask2[i] != 0) != ok2;
+            if (ok) wrong += std::abs(coord[i] - c) > 1e-3;
+            wrong += shading[i] != std::min(255, static_cast<int>(2.0f * amp[i] + 0.5f));
+        }
+        EXPECT_EQ(wrong, 0) << simd::levelName(level);
+    }
+}
+
 // Whole decoders: same frames, every level. Coordinates agree to 1e-3 projector px (FMA
 // contraction changes the last bits of the sums), masks on all but a few threshold-edge
 // pixels.

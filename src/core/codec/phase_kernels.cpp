@@ -201,7 +201,7 @@ namespace {
 // weights of frames k and k + N/2 are opposite for S and C and equal for the mean (any even
 // group shifted evenly over 2π), so each pair enters as one integer difference (and sum):
 // half the conversions and multiply-adds.
-// kCoarse: the coarse atan2 (error < 4e-3 rad) for cue groups.
+// kCoarse: the coarse atan2 (error < 5e-3 rad) for cue groups.
 template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse, int U>
 __attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
     const uchar* const* r, const __m256* cw, const __m256* sw, const __m256* aw, __m256 ampScale, int i,

@@ -79,9 +79,9 @@ void phaseGroupRow(const uchar* const* rows, const StepWeights& w, int n, float*
                    float* mean, uchar* maxInOut);
 
 // phaseGroupRow's phase for a cue group, whose phase only selects the period of a finer group:
-// the error may reach 4e-3 rad (the AVX2 build uses the coarse atan2, a third cheaper; the
-// others the exact one). A cue of ratio R to the next group moves that group's consistency
-// test by at most R·6e-4 periods of its quarter-period margin.
+// the error stays below 5e-3 rad (3.8e-3 measured; the AVX2 build uses the coarse atan2, a
+// third cheaper, the others the exact one). A cue of ratio R to the next group moves that
+// group's consistency test by at most R·8e-4 periods of its quarter-period margin.
 void cuePhaseGroupRow(const uchar* const* rows, const StepWeights& w, int n, float* phase, uchar* maxInOut);
 
 // The end of a temporal chain in one pass: unwrapRow of `phase` (period `period`, 0 ≤ k ≤ maxK)
