@@ -47,7 +47,8 @@ SL_SIMD_DISPATCH(void, correctCueRow, (const float* delta, const float* m, float
                  (delta, m, scale, n, out))
 
 // Relative 2nd harmonic of the projector's sinusoids, measured on the 9-step group over every
-// 32nd row (a property of the projector, the same for every pixel): mean of
+// 64th row (a property of the projector, the same for every pixel; 21 rows of 1688 pixels leave
+// its mean with a noise near 1e-4, fifty times below the correction threshold): mean of
 // Re(z2·conj(z1)²)/|z1|³ over well-modulated, unclipped pixels.
 double measureSecondHarmonic(const cv::Mat* frames, int N, const kernels::StepWeights& w1,
                              const kernels::StepWeights& w2) {
@@ -57,7 +58,7 @@ double measureSecondHarmonic(const cv::Mat* frames, int N, const kernels::StepWe
     std::vector<const uchar*> rows(N);
     double sum = 0;
     long count = 0;
-    for (int y = 0; y < frames[0].rows; y += 32) {
+    for (int y = 0; y < frames[0].rows; y += 64) {
         for (int k = 0; k < N; ++k) rows[k] = frames[k].ptr<uchar>(y);
         kernels::accumulateRow(rows.data(), w1, n, s.row(0), s.row(1), nullptr, mx.data());
         kernels::accumulateRow(rows.data(), w2, n, s.row(2), s.row(3), nullptr, nullptr);
