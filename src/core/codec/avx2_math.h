@@ -149,6 +149,11 @@ SL_AVX2_INLINE __m256i packMask32(const __m256* m) {
     const __m256i b = _mm256_packs_epi32(_mm256_castps_si256(m[2]), _mm256_castps_si256(m[3]));
     return packOrder32(_mm256_packs_epi16(a, b));
 }
+// mask[0..32) &= the lanes of the four float compare masks ok[0..4), in place.
+SL_AVX2_INLINE void andMask32(uint8_t* mask, const __m256* ok) {
+    __m256i* p = reinterpret_cast<__m256i*>(mask);
+    _mm256_storeu_si256(p, _mm256_and_si256(packMask32(ok), _mm256_loadu_si256(p)));
+}
 // 32 bytes sat8(v) = trunc(min(v + ½, 255)) of v[0..4), v ≥ 0.
 SL_AVX2_INLINE __m256i packSat32(const __m256* v) {
     const __m256 half = _mm256_set1_ps(0.5f), top = _mm256_set1_ps(255.0f);

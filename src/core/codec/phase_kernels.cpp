@@ -479,8 +479,7 @@ __attribute__((target("avx2,fma"))) static void unwrapRowAvx2(const float* phase
             const __m256 f = _mm256_mul_ps(_mm256_loadu_ps(phase + i + 8 * j), inv2pi);
             _mm256_storeu_ps(out + i + 8 * j, avx2::unwrap8(f, _mm256_loadu_ps(coarse + i + 8 * j), invP, P, fk, ok[j]));
         }
-        __m256i* mp = reinterpret_cast<__m256i*>(mask + i);
-        _mm256_storeu_si256(mp, _mm256_and_si256(avx2::packMask32(ok), _mm256_loadu_si256(mp)));
+        avx2::andMask32(mask + i, ok);
     }
     if (i < n) unwrapRowBody(phase + i, coarse + i, period, maxK, n - i, out + i, mask + i);
 }

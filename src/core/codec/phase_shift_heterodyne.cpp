@@ -69,8 +69,7 @@ __attribute__((target("avx2,fma"))) void coarseRowAvx2(const float* p1, const fl
             _mm256_storeu_ps(coarse + o,
                              avx2::unwrap8(_mm256_mul_ps(b12, inv2pi), bb, beats, period, maxK, ok[j]));
         }
-        __m256i* mp = reinterpret_cast<__m256i*>(mask + i);
-        _mm256_storeu_si256(mp, _mm256_and_si256(avx2::packMask32(ok), _mm256_loadu_si256(mp)));
+        avx2::andMask32(mask + i, ok);
     }
     if (i < n) coarseRowBody(p1 + i, p2 + i, p3 + i, length, beat12, n - i, coarse + i, mask + i);
 }
