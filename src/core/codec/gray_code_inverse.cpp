@@ -8,6 +8,7 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "core/codec/avx2_math.h"
 #include "core/codec/phase_kernels.h"
 #include "core/error.h"
 #include "core/util/simd_dispatch.h"
@@ -132,11 +133,83 @@ SL_SIMD_INLINE void edgePairsBody(const uint16_t* ca, const uint16_t* cb, const 
         default: return;  // rejected by decodeAxis
     }
 }
-SL_SIMD_DISPATCH(void, edgePairs,
-                 (const uint16_t* ca, const uint16_t* cb, const uchar* ma, const uchar* mb, const uchar* const* DA,
-                  const uchar* const* DB, int bits, int n, float base, float step, float* pos, float* val,
-                  uchar* change),
-                 (ca, cb, ma, mb, DA, DB, bits, n, base, step, pos, val, change))
+#if defined(SL_HAVE_AVX2_KERNELS)
+// flipContrast in AVX2 on byte lanes, 32 pixels per step: the one-hot bit of lo + 1 is split
+// into its low and high bytes once, and then each plane costs one byte compare, an and and an
+// or (the 16-bit loop widens two bytes per plane and pixel, one lane-crossing instruction each).
+template <int B>
+__attribute__((target("avx2,fma"), always_inline)) inline void flipContrastAvx2(
+    const uint16_t* ca, const uint16_t* cb, const uchar* const* da, const uchar* const* db, int n, uchar* aOut,
+    uchar* bOut) {
+    static_assert(B <= 16, "16-bit codes");
+    const __m256i one = _mm256_set1_epi16(1), lowByte = _mm256_set1_epi16(0xff);
+    int i = 0;
+    for (; i + 32 <= n; i += 32) {
+        __m256i bit[2];
+        for (int h = 0; h < 2; ++h) {
+            const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ca + i + 16 * h));
+            const __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(cb + i + 16 * h));
+            const __m256i up = _mm256_add_epi16(_mm256_min_epu16(a, b), one);
+            bit[h] = _mm256_and_si256(up, _mm256_sub_epi16(_mm256_setzero_si256(), up));
+        }
+        // Bytes in pixel order (the in-lane pack interleaves the halves; the 64-bit permute
+        // restores the order).
+        const __m256i lo = _mm256_permute4x64_epi64(
+            _mm256_packus_epi16(_mm256_and_si256(bit[0], lowByte), _mm256_and_si256(bit[1], lowByte)), 0xD8);
+        const __m256i hi = _mm256_permute4x64_epi64(
+            _mm256_packus_epi16(_mm256_srli_epi16(bit[0], 8), _mm256_srli_epi16(bit[1], 8)), 0xD8);
+        __m256i ra = _mm256_setzero_si256(), rb = _mm256_setzero_si256();
+#pragma GCC unroll 16
+        for (int p = 0; p < B; ++p) {
+            const int q = B - 1 - p;  // plane p flips with bit q of the code
+            const __m256i sel = _mm256_cmpeq_epi8(q < 8 ? lo : hi, _mm256_set1_epi8(static_cast<char>(1 << (q & 7))));
+            ra = _mm256_or_si256(ra, _mm256_and_si256(sel, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(da[p] + i))));
+            rb = _mm256_or_si256(rb, _mm256_and_si256(sel, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(db[p] + i))));
+        }
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(aOut + i), ra);
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(bOut + i), rb);
+    }
+    if (i < n) {
+        const uchar *ta[B], *tb[B];
+        for (int p = 0; p < B; ++p) ta[p] = da[p] + i, tb[p] = db[p] + i;
+        flipContrast<B>(ca + i, cb + i, ta, tb, n - i, aOut + i, bOut + i);
+    }
+}
+template <int B>
+__attribute__((target("avx2,fma"))) void edgePairsAvx2Fixed(const uint16_t* ca, const uint16_t* cb, const uchar* ma,
+                                                             const uchar* mb, const uchar* const* DA,
+                                                             const uchar* const* DB, int n, float base, float step,
+                                                             float* pos, float* val, uchar* change) {
+    constexpr int kBlock = 512;
+    uchar as[kBlock], bs[kBlock];
+    for (int i0 = 0; i0 < n; i0 += kBlock) {
+        const int m = std::min(kBlock, n - i0);
+        const uchar* da[B];
+        const uchar* db[B];
+        for (int p = 0; p < B; ++p) da[p] = DA[p] + i0, db[p] = DB[p] + i0;
+        flipContrastAvx2<B>(ca + i0, cb + i0, da, db, m, as, bs);
+        edgeRecords(ca + i0, cb + i0, ma + i0, mb + i0, as, bs, m, base + step * static_cast<float>(i0), step,
+                    pos + i0, val + i0, change + i0);
+    }
+}
+__attribute__((target("avx2,fma"))) void edgePairsAvx2(const uint16_t* ca, const uint16_t* cb, const uchar* ma,
+                                                       const uchar* mb, const uchar* const* DA, const uchar* const* DB,
+                                                       int bits, int n, float base, float step, float* pos, float* val,
+                                                       uchar* change) {
+    switch (bits) {
+#define SL_CASE(B) \
+    case B: return edgePairsAvx2Fixed<B>(ca, cb, ma, mb, DA, DB, n, base, step, pos, val, change);
+        SL_GRAY_PLANE_COUNTS(SL_CASE)
+#undef SL_CASE
+        default: return;  // rejected by decodeAxis
+    }
+}
+#endif
+SL_SIMD_DISPATCH_HAND_AVX2(void, edgePairs,
+                           (const uint16_t* ca, const uint16_t* cb, const uchar* ma, const uchar* mb,
+                            const uchar* const* DA, const uchar* const* DB, int bits, int n, float base, float step,
+                            float* pos, float* val, uchar* change),
+                           (ca, cb, ma, mb, DA, DB, bits, n, base, step, pos, val, change))
 
 // Value of a pixel at axis position x between edge records (lp, lv) before and (rp, rv) at or
 // after it: interpolated when both are edges one column apart, else the integer code.
