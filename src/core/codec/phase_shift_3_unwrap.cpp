@@ -79,14 +79,14 @@ __attribute__((noinline)) Scratch& scratch() {
 // than writing two frame-sized float maps.
 SL_SIMD_INLINE void qualityRowBody(const float* __restrict cr, const float* __restrict up,
                                    const float* __restrict dn, const uchar* __restrict v,
-                                   const uchar* __restrict vu, const uchar* __restrict vd, int w, float s,
+                                   const uchar* __restrict vu, const uchar* __restrict vd, int w,
                                    float* __restrict q) {
-    // cr, up, dn: the wrapped phase of this row and its neighbours; s = cycles per unit.
+    // cr, up, dn: the wrapped phase (cycles) of this row and its neighbours.
     for (int x = 1; x < w - 1; ++x) {
         const float p = cr[x];
-        const float sl = wrapHalf((p - cr[x - 1]) * s), su = wrapHalf((p - up[x]) * s);
-        const float el = std::fabs(sl), er = std::fabs(wrapHalf((p - cr[x + 1]) * s));
-        const float eu = std::fabs(su), ed = std::fabs(wrapHalf((p - dn[x]) * s));
+        const float sl = wrapHalf(p - cr[x - 1]), su = wrapHalf(p - up[x]);
+        const float el = std::fabs(sl), er = std::fabs(wrapHalf(p - cr[x + 1]));
+        const float eu = std::fabs(su), ed = std::fabs(wrapHalf(p - dn[x]));
         // Validity as floats: float-only selects keep the wide-vector builds vectorised.
         const float fl = v[x - 1], fr = v[x + 1], fu = vu[x], fd = vd[x], fc = v[x];
         const float dl = fl > 0.f ? el : -1.f, dr = fr > 0.f ? er : -1.f;
@@ -102,23 +102,23 @@ SL_SIMD_INLINE void qualityRowBody(const float* __restrict cr, const float* __re
 // ∈ {−1, 0, 1} for the phase u in cycles: where the wrapped phase restarts.
 SL_SIMD_INLINE void qualityLevelRowBody(const float* __restrict cr, const float* __restrict up,
                                         const float* __restrict dn, const uchar* __restrict v,
-                                        const uchar* __restrict vu, const uchar* __restrict vd, int w, float s,
+                                        const uchar* __restrict vu, const uchar* __restrict vd, int w,
                                         float* __restrict q, float t0,
                                         float t1, float t2, uchar* __restrict st, int8_t* __restrict jump) {
-    qualityRowBody(cr, up, dn, v, vu, vd, w, s, q);
+    qualityRowBody(cr, up, dn, v, vu, vd, w, q);
     for (int x = 1; x < w - 1; ++x) {
         const float qq = q[x];
         const int l = (qq > t0) + (qq > t1) + (qq > t2);
         st[x] = v[x] ? static_cast<uchar>(l) : kMasked;
-        const float d = (cr[x] - cr[x - 1]) * s;
+        const float d = cr[x] - cr[x - 1];
         jump[x] = static_cast<int8_t>((d > 0.5f ? 1.f : 0.f) - (d < -0.5f ? 1.f : 0.f));
     }
 }
 #define SL_QROW_ARGS                                                                              \
     const float *__restrict cr, const float *__restrict up, const float *__restrict dn,          \
         const uchar *__restrict v, const uchar *__restrict vu, const uchar *__restrict vd, int w, \
-        float s, float *__restrict q
-#define SL_QROW_CALL cr, up, dn, v, vu, vd, w, s, q
+        float *__restrict q
+#define SL_QROW_CALL cr, up, dn, v, vu, vd, w, q
 // Histogram bin of each unwrapped pixel: floor(U) + 64, clamped to [0, 126]; 127 when the pixel
 // was not unwrapped.
 SL_SIMD_INLINE void binBody(const float* __restrict U, const uchar* __restrict st, int n, uchar* __restrict bin) {
@@ -170,7 +170,6 @@ __attribute__((target("avx2,fma"), always_inline)) inline void storeBytes8(__m25
 // once, and state and jump are packed straight to bytes. The same arithmetic as the body.
 __attribute__((target("avx2,fma"))) void qualityLevelRowAvx2(SL_QROW_ARGS, float t0, float t1, float t2,
                                                              uchar* __restrict st, int8_t* __restrict jump) {
-    const __m256 S = _mm256_set1_ps(s);
     const __m256 absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
     const __m256 minus1 = _mm256_set1_ps(-1.f), half = _mm256_set1_ps(0.5f), nhalf = _mm256_set1_ps(-0.5f);
     const __m256 T0 = _mm256_set1_ps(t0), T1 = _mm256_set1_ps(t1), T2 = _mm256_set1_ps(t2);
@@ -178,11 +177,11 @@ __attribute__((target("avx2,fma"))) void qualityLevelRowAvx2(SL_QROW_ARGS, float
     int x = 1;
     for (; x + 8 <= w - 1; x += 8) {
         const __m256 p = _mm256_loadu_ps(cr + x);
-        const __m256 dl0 = _mm256_mul_ps(_mm256_sub_ps(p, _mm256_loadu_ps(cr + x - 1)), S);
+        const __m256 dl0 = _mm256_sub_ps(p, _mm256_loadu_ps(cr + x - 1));
         const __m256 sl = wrapHalf8(dl0);
-        const __m256 sr = wrapHalf8(_mm256_mul_ps(_mm256_sub_ps(p, _mm256_loadu_ps(cr + x + 1)), S));
-        const __m256 su = wrapHalf8(_mm256_mul_ps(_mm256_sub_ps(p, _mm256_loadu_ps(up + x)), S));
-        const __m256 sd = wrapHalf8(_mm256_mul_ps(_mm256_sub_ps(p, _mm256_loadu_ps(dn + x)), S));
+        const __m256 sr = wrapHalf8(_mm256_sub_ps(p, _mm256_loadu_ps(cr + x + 1)));
+        const __m256 su = wrapHalf8(_mm256_sub_ps(p, _mm256_loadu_ps(up + x)));
+        const __m256 sd = wrapHalf8(_mm256_sub_ps(p, _mm256_loadu_ps(dn + x)));
         const __m256 dl = _mm256_blendv_ps(minus1, _mm256_and_ps(sl, absMask), valid8(v + x - 1));
         const __m256 dr = _mm256_blendv_ps(minus1, _mm256_and_ps(sr, absMask), valid8(v + x + 1));
         const __m256 du = _mm256_blendv_ps(minus1, _mm256_and_ps(su, absMask), valid8(vu + x));
@@ -207,7 +206,7 @@ __attribute__((target("avx2,fma"))) void qualityLevelRowAvx2(SL_QROW_ARGS, float
     }
     if (x < w - 1) {
         const int o = x - 1;  // the body covers its pixels 1 .. w' − 2
-        qualityLevelRowBody(cr + o, up + o, dn + o, v + o, vu + o, vd + o, w - o, s, q + o, t0, t1, t2, st + o,
+        qualityLevelRowBody(cr + o, up + o, dn + o, v + o, vu + o, vd + o, w - o, q + o, t0, t1, t2, st + o,
                             jump + o);
     }
 }
@@ -486,8 +485,8 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     std::vector<int8_t> jumpScratch(w);
     auto quality = [&](int y, float* q) {
         const long r = static_cast<long>(y) * w;
-        qualityLevelRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w, 1.0f,
-                        q, 0.f, 0.f, 0.f, levelScratch.data(), jumpScratch.data());
+        qualityLevelRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w, q,
+                        0.f, 0.f, 0.f, levelScratch.data(), jumpScratch.data());
         q[0] = q[w - 1] = 0.5f;
     };
     // Levels at mean, +1σ, +2σ of the valid pixels' quality, from every 8th row (kSample), but
@@ -517,7 +516,7 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         std::vector<float> q(w);
         for (int y = 1; y < h - 1; ++y) {
             const long r = static_cast<long>(y) * w;
-            qualityLevelRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w, 1.0f,
+            qualityLevelRow(coord + r, coord + r - w, coord + r + w, valid + r, valid + r - w, valid + r + w, w,
                             q.data(), t0, t1, t2, st + r, jump + r);
             st[r] = st[r + w - 1] = kMasked;
         }

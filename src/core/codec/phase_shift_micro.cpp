@@ -439,8 +439,10 @@ __attribute__((target("avx2,fma"), always_inline)) inline void storeTopTwo(const
     for (int j = 0; j < R; ++j) {
         const __m256 q = _mm256_fmadd_ps(_mm256_cvtepi32_ps(acc[j]), scale,
                                          _mm256_fnmadd_ps(_mm256_loadu_ps(St + o + 8 * j), mean, s3));
+        // q ≤ 0 (a negative gain) is no fit: score 0, like the padding (invDen = 0).
         const __m256 qp = _mm256_max_ps(q, _mm256_setzero_ps());
         const __m256 v = _mm256_mul_ps(_mm256_mul_ps(qp, qp), _mm256_loadu_ps(invDen + o + 8 * j));
+        // Non-negative floats order like their bit patterns.
         const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(8 * j), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
         key[j] = _mm256_or_si256(_mm256_and_si256(_mm256_castps_si256(v), clear5), idx);
     }
@@ -516,6 +518,7 @@ __attribute__((target("avx2,fma,avx512f,avx512vl,avx512vnni"))) void microPassBV
         }
         const size_t o = static_cast<size_t>(r.bin[x]) * KP;
         const int16_t* T = Tq + o * 10;
+        // Two partial sums per register: the dot product accumulates (a latency chain).
         __m256i acc[R], acc2[R];
         for (int j = 0; j < R; ++j) acc[j] = _mm256_setzero_si256(), acc2[j] = _mm256_setzero_si256();
         for (int p = 0; p < 5; ++p) {
