@@ -134,23 +134,46 @@ SL_SIMD_INLINE void edgePairsBody(const uint16_t* ca, const uint16_t* cb, const 
     }
 }
 #if defined(SL_HAVE_AVX2_KERNELS)
-// flipContrast in AVX2 on byte lanes, 32 pixels per step: the one-hot bit of lo + 1 is split
-// into its low and high bytes once, and then each plane costs one byte compare, an and and an
-// or (the 16-bit loop widens two bytes per plane and pixel, one lane-crossing instruction each).
+// edgePairs in AVX2, 32 pairs per step: the flipping plane's contrasts a, b are picked on byte
+// lanes (the one-hot bit of lo + 1 split into its low and high bytes once; then each plane costs
+// one byte compare, an and and an or), and the records are made from them in registers.
+//
+// Records, 16 pairs at a time in 16-bit lanes: the code difference, the edge test and the change
+// flag are integer operations; the floats (lo + ½, a, a + b) are made by placing the 16-bit value
+// in the low mantissa bits of 2^23 (one in-lane unpack and one exact subtraction per 8 values), so
+// the 8-value vectors hold pairs 0-3 | 8-11 and 4-7 | 12-15 of the 16, and one 128-bit permute
+// per vector restores the order at the store. pos and val are the same floats as edgeRecords'.
+__attribute__((target("avx2,fma"), always_inline)) inline __m256 u16LowToFloat(__m256i v, __m256i top, __m256 bias,
+                                                                               bool high) {
+    const __m256i w = high ? _mm256_unpackhi_epi16(v, top) : _mm256_unpacklo_epi16(v, top);
+    return _mm256_sub_ps(_mm256_castsi256_ps(w), bias);
+}
+__attribute__((target("avx2,fma"), always_inline)) inline void storeUnpacked16(float* p, __m256 lo, __m256 hi) {
+    _mm256_storeu_ps(p, _mm256_permute2f128_ps(lo, hi, 0x20));
+    _mm256_storeu_ps(p + 8, _mm256_permute2f128_ps(lo, hi, 0x31));
+}
+
 template <int B>
-__attribute__((target("avx2,fma"), always_inline)) inline void flipContrastAvx2(
-    const uint16_t* ca, const uint16_t* cb, const uchar* const* da, const uchar* const* db, int n, uchar* aOut,
-    uchar* bOut) {
+__attribute__((target("avx2,fma"))) void edgePairsAvx2Fixed(const uint16_t* ca, const uint16_t* cb, const uchar* ma,
+                                                             const uchar* mb, const uchar* const* da,
+                                                             const uchar* const* db, int n, float base, float step,
+                                                             float* pos, float* val, uchar* change) {
     static_assert(B <= 16, "16-bit codes");
-    const __m256i one = _mm256_set1_epi16(1), lowByte = _mm256_set1_epi16(0xff);
+    const __m256i one = _mm256_set1_epi16(1), lowByte = _mm256_set1_epi16(0xff), zero = _mm256_setzero_si256();
+    const __m256i top = _mm256_set1_epi16(0x4B00), ones8 = _mm256_set1_epi8(1);
+    const __m256 two23 = _mm256_set1_ps(8388608.0f), two23half = _mm256_set1_ps(8388608.0f - 0.5f);
+    const __m256 half = _mm256_set1_ps(0.5f), unit = _mm256_set1_ps(1.0f), nan = _mm256_set1_ps(kNoEdge);
+    const __m256 stepv = _mm256_set1_ps(step);
+    // Pair offsets within 16 in the unpacked order.
+    const __m256 offLo = _mm256_setr_ps(0, 1, 2, 3, 8, 9, 10, 11), offHi = _mm256_setr_ps(4, 5, 6, 7, 12, 13, 14, 15);
     int i = 0;
     for (; i + 32 <= n; i += 32) {
-        __m256i bit[2];
+        __m256i a[2], b[2], bit[2];
         for (int h = 0; h < 2; ++h) {
-            const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ca + i + 16 * h));
-            const __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(cb + i + 16 * h));
-            const __m256i up = _mm256_add_epi16(_mm256_min_epu16(a, b), one);
-            bit[h] = _mm256_and_si256(up, _mm256_sub_epi16(_mm256_setzero_si256(), up));
+            a[h] = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ca + i + 16 * h));
+            b[h] = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(cb + i + 16 * h));
+            const __m256i up = _mm256_add_epi16(_mm256_min_epu16(a[h], b[h]), one);
+            bit[h] = _mm256_and_si256(up, _mm256_sub_epi16(zero, up));
         }
         // Bytes in pixel order (the in-lane pack interleaves the halves; the 64-bit permute
         // restores the order).
@@ -158,7 +181,7 @@ __attribute__((target("avx2,fma"), always_inline)) inline void flipContrastAvx2(
             _mm256_packus_epi16(_mm256_and_si256(bit[0], lowByte), _mm256_and_si256(bit[1], lowByte)), 0xD8);
         const __m256i hi = _mm256_permute4x64_epi64(
             _mm256_packus_epi16(_mm256_srli_epi16(bit[0], 8), _mm256_srli_epi16(bit[1], 8)), 0xD8);
-        __m256i ra = _mm256_setzero_si256(), rb = _mm256_setzero_si256();
+        __m256i ra = zero, rb = zero;
 #pragma GCC unroll 16
         for (int p = 0; p < B; ++p) {
             const int q = B - 1 - p;  // plane p flips with bit q of the code
@@ -166,30 +189,48 @@ __attribute__((target("avx2,fma"), always_inline)) inline void flipContrastAvx2(
             ra = _mm256_or_si256(ra, _mm256_and_si256(sel, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(da[p] + i))));
             rb = _mm256_or_si256(rb, _mm256_and_si256(sel, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(db[p] + i))));
         }
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(aOut + i), ra);
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(bOut + i), rb);
+        // Either side outside the mask, as bytes (32 pairs) and as 16-bit lanes.
+        const __m256i out8 = _mm256_or_si256(
+            _mm256_cmpeq_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(ma + i)), zero),
+            _mm256_cmpeq_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(mb + i)), zero));
+        __m256i differ[2];
+        for (int h = 0; h < 2; ++h) {
+            const __m256i d = _mm256_sub_epi16(b[h], a[h]);
+            differ[h] = _mm256_cmpeq_epi16(d, zero);  // inverted below
+            const __m256i out16 = _mm256_cvtepi8_epi16(_mm256_extracti128_si256(out8, h));
+            const __m256i edge = _mm256_andnot_si256(out16, _mm256_cmpeq_epi16(_mm256_abs_epi16(d), one));
+            const __m256i l = _mm256_min_epu16(a[h], b[h]);
+            // val = lo + ½ on edges, NaN elsewhere.
+            const __m256 vl = _mm256_blendv_ps(nan, u16LowToFloat(l, top, two23half, false),
+                                               _mm256_castsi256_ps(_mm256_unpacklo_epi16(edge, edge)));
+            const __m256 vh = _mm256_blendv_ps(nan, u16LowToFloat(l, top, two23half, true),
+                                               _mm256_castsi256_ps(_mm256_unpackhi_epi16(edge, edge)));
+            storeUnpacked16(val + i + 16 * h, vl, vh);
+            // pos = base + step·index + (a + b > 0 ? a / (a + b) : ½).
+            const __m256i a16 = _mm256_cvtepu8_epi16(_mm256_extracti128_si256(ra, h));
+            const __m256i s16 = _mm256_add_epi16(a16, _mm256_cvtepu8_epi16(_mm256_extracti128_si256(rb, h)));
+            const float at = base + step * static_cast<float>(i + 16 * h);
+            __m256 pv[2];
+            for (int k = 0; k < 2; ++k) {
+                const __m256 f0 = u16LowToFloat(a16, top, two23, k == 1);
+                const __m256 sum = u16LowToFloat(s16, top, two23, k == 1);
+                const __m256 t = _mm256_blendv_ps(half, _mm256_div_ps(f0, _mm256_max_ps(sum, unit)),
+                                                  _mm256_cmp_ps(sum, _mm256_setzero_ps(), _CMP_GT_OQ));
+                const __m256 x = _mm256_fmadd_ps(stepv, k == 0 ? offLo : offHi, _mm256_set1_ps(at));
+                pv[k] = _mm256_add_ps(x, t);
+            }
+            storeUnpacked16(pos + i + 16 * h, pv[0], pv[1]);
+        }
+        // change = codes differ or either side outside the mask: 1 / 0 bytes in pair order.
+        const __m256i same8 = _mm256_permute4x64_epi64(_mm256_packs_epi16(differ[0], differ[1]), 0xD8);
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(change + i),
+                            _mm256_and_si256(_mm256_or_si256(_mm256_andnot_si256(same8, ones8), out8), ones8));
     }
     if (i < n) {
         const uchar *ta[B], *tb[B];
         for (int p = 0; p < B; ++p) ta[p] = da[p] + i, tb[p] = db[p] + i;
-        flipContrast<B>(ca + i, cb + i, ta, tb, n - i, aOut + i, bOut + i);
-    }
-}
-template <int B>
-__attribute__((target("avx2,fma"))) void edgePairsAvx2Fixed(const uint16_t* ca, const uint16_t* cb, const uchar* ma,
-                                                             const uchar* mb, const uchar* const* DA,
-                                                             const uchar* const* DB, int n, float base, float step,
-                                                             float* pos, float* val, uchar* change) {
-    constexpr int kBlock = 512;
-    uchar as[kBlock], bs[kBlock];
-    for (int i0 = 0; i0 < n; i0 += kBlock) {
-        const int m = std::min(kBlock, n - i0);
-        const uchar* da[B];
-        const uchar* db[B];
-        for (int p = 0; p < B; ++p) da[p] = DA[p] + i0, db[p] = DB[p] + i0;
-        flipContrastAvx2<B>(ca + i0, cb + i0, da, db, m, as, bs);
-        edgeRecords(ca + i0, cb + i0, ma + i0, mb + i0, as, bs, m, base + step * static_cast<float>(i0), step,
-                    pos + i0, val + i0, change + i0);
+        edgePairsFixed<B>(ca + i, cb + i, ma + i, mb + i, ta, tb, n - i, base + step * static_cast<float>(i), step,
+                          pos + i, val + i, change + i);
     }
 }
 __attribute__((target("avx2,fma"))) void edgePairsAvx2(const uint16_t* ca, const uint16_t* cb, const uchar* ma,
