@@ -148,6 +148,11 @@ __attribute__((target("avx2,fma"), always_inline)) inline __m256 u16LowToFloat(_
     const __m256i w = high ? _mm256_unpackhi_epi16(v, top) : _mm256_unpacklo_epi16(v, top);
     return _mm256_sub_ps(_mm256_castsi256_ps(w), bias);
 }
+// 128-bit half h (0 or 1) of v; the extract needs an immediate, which a loop index is only once
+// the loop is unrolled.
+__attribute__((target("avx2,fma"), always_inline)) inline __m128i half128(__m256i v, int h) {
+    return h == 0 ? _mm256_castsi256_si128(v) : _mm256_extracti128_si256(v, 1);
+}
 __attribute__((target("avx2,fma"), always_inline)) inline void storeUnpacked16(float* p, __m256 lo, __m256 hi) {
     _mm256_storeu_ps(p, _mm256_permute2f128_ps(lo, hi, 0x20));
     _mm256_storeu_ps(p + 8, _mm256_permute2f128_ps(lo, hi, 0x31));
@@ -197,7 +202,7 @@ __attribute__((target("avx2,fma"))) void edgePairsAvx2Fixed(const uint16_t* ca, 
         for (int h = 0; h < 2; ++h) {
             const __m256i d = _mm256_sub_epi16(b[h], a[h]);
             differ[h] = _mm256_cmpeq_epi16(d, zero);  // inverted below
-            const __m256i out16 = _mm256_cvtepi8_epi16(_mm256_extracti128_si256(out8, h));
+            const __m256i out16 = _mm256_cvtepi8_epi16(half128(out8, h));
             const __m256i edge = _mm256_andnot_si256(out16, _mm256_cmpeq_epi16(_mm256_abs_epi16(d), one));
             const __m256i l = _mm256_min_epu16(a[h], b[h]);
             // val = lo + ½ on edges, NaN elsewhere.
@@ -207,8 +212,8 @@ __attribute__((target("avx2,fma"))) void edgePairsAvx2Fixed(const uint16_t* ca, 
                                                _mm256_castsi256_ps(_mm256_unpackhi_epi16(edge, edge)));
             storeUnpacked16(val + i + 16 * h, vl, vh);
             // pos = base + step·index + (a + b > 0 ? a / (a + b) : ½).
-            const __m256i a16 = _mm256_cvtepu8_epi16(_mm256_extracti128_si256(ra, h));
-            const __m256i s16 = _mm256_add_epi16(a16, _mm256_cvtepu8_epi16(_mm256_extracti128_si256(rb, h)));
+            const __m256i a16 = _mm256_cvtepu8_epi16(half128(ra, h));
+            const __m256i s16 = _mm256_add_epi16(a16, _mm256_cvtepu8_epi16(half128(rb, h)));
             const float at = base + step * static_cast<float>(i + 16 * h);
             __m256 pv[2];
             for (int k = 0; k < 2; ++k) {
