@@ -202,7 +202,9 @@ namespace {
 // group shifted evenly over 2π), so each pair enters as one integer difference (and sum):
 // half the conversions and multiply-adds.
 // kCoarse: the coarse atan2 (error < 5e-3 rad) for cue groups.
-template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse, int U>
+// kQuad: a 4-step group in quadrature (shifts 0, π/2, π, 3π/2 from 0): the pair (0, 2) has no
+// sin weight and the pair (1, 3) no cos weight, so S and C are one product each.
+template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse, int U, bool kQuad = false>
 __attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
     const uchar* const* r, const __m256* cw, const __m256* sw, const __m256* aw, __m256 ampScale, int i,
     float* __restrict phase, float* __restrict amp, float* __restrict mean) {
@@ -222,7 +224,11 @@ __attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
             } else {
                 v = m = avx2::load8(r[k] + i + 8 * j);
             }
-            if (k == 0) {
+            if (kQuad) {
+                static_assert(!kQuad || (N == 4 && kPairs && !kMean), "quadrature: 4-step pairs, no mean");
+                if (k == 0) C[j] = _mm256_mul_ps(cw[0], v);
+                else S[j] = _mm256_mul_ps(sw[1], v);
+            } else if (k == 0) {
                 S[j] = _mm256_mul_ps(sw[k], v);
                 C[j] = _mm256_mul_ps(cw[k], v);
                 if (kMean) A[j] = _mm256_mul_ps(aw[k], m);
@@ -244,7 +250,7 @@ __attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
     }
 }
 
-template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse = false>
+template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse = false, bool kQuad = false>
 __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const* rowsIn, const StepWeights& w,
                                                               int n, float* __restrict phase,
                                                               float* __restrict amp, float* __restrict mean) {
@@ -260,10 +266,10 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const*
     int i = 0;
     for (; i + 32 <= n; i += 32) {
         if ((i & 63) == 0) avx2::prefetchAhead(r, N, i);
-        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 4>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
+        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 4, kQuad>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
     }
     for (; i + 8 <= n; i += 8)
-        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 1>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
+        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 1, kQuad>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
     if (i < n) {
         const uchar* tail[N];
         for (int k = 0; k < N; ++k) tail[k] = r[k] + i;
@@ -287,13 +293,30 @@ bool opposedPairs(const StepWeights& w) {
     return true;
 }
 
+// True for a 4-step group whose frames 0 and 2 carry no sin weight and 1 and 3 no cos weight
+// (to float rounding of the weights): shifts 0, π/2, π, 3π/2 in either sense.
+bool quadrature(const StepWeights& w) {
+    if (w.size() != 4) return false;
+    float scale = 0;
+    for (int k = 0; k < 4; ++k) scale = std::max({scale, std::abs(w.c[k]), std::abs(w.s[k])});
+    const float tol = 1e-6f * scale;
+    return std::abs(w.s[0]) <= tol && std::abs(w.s[2]) <= tol && std::abs(w.c[1]) <= tol && std::abs(w.c[3]) <= tol;
+}
+
 template <int N>
 __attribute__((target("avx2,fma"))) void phaseGroupAvx2N(const uchar* const* rows, const StepWeights& w, int n,
                                                           float* phase, float* amp, float* mean, uchar* maxIO,
                                                           bool coarse = false) {
     const bool pairs = N % 2 == 0 && opposedPairs(w);
     const int sel = (amp ? 1 : 0) | (mean ? 2 : 0) | (pairs ? 4 : 0);
-    if (coarse && sel == 0)
+    if (N == 4 && pairs && !mean && quadrature(w)) {
+        if (coarse)
+            phaseGroupAvx2Fixed<N, false, false, N == 4, true, N == 4>(rows, w, n, phase, amp, mean);
+        else if (amp)
+            phaseGroupAvx2Fixed<N, true, false, N == 4, false, N == 4>(rows, w, n, phase, amp, mean);
+        else
+            phaseGroupAvx2Fixed<N, false, false, N == 4, false, N == 4>(rows, w, n, phase, amp, mean);
+    } else if (coarse && sel == 0)
         phaseGroupAvx2Fixed<N, false, false, false, true>(rows, w, n, phase, amp, mean);
     else if (coarse && sel == 4)
         phaseGroupAvx2Fixed<N, false, false, N % 2 == 0, true>(rows, w, n, phase, amp, mean);
