@@ -55,11 +55,15 @@ TEST(SimdLevels, FusedPhaseGroupMatchesTheReferenceAtEveryLevel) {
         }
         std::vector<const uchar*> rows(N);
         for (int k = 0; k < N; ++k) rows[k] = f[k].data();
-        for (simd::Level level : levels()) {
+        // With and without the mean: the AVX2 build has its own kernels for each (4-step groups
+        // in quadrature take a shorter one without the mean).
+        for (simd::Level level : levels())
+          for (bool withMean : {true, false}) {
             simd::setMaxLevel(level);
             std::vector<float> phase(n), amp(n), mean(n);
             std::vector<uchar> mx(n, 0);
-            kernels::phaseGroupRow(rows.data(), w, n, phase.data(), amp.data(), mean.data(), mx.data());
+            kernels::phaseGroupRow(rows.data(), w, n, phase.data(), amp.data(), withMean ? mean.data() : nullptr,
+                                   mx.data());
             double worstPhase = 0, worstAmp = 0, worstMean = 0;
             int badMax = 0;
             for (int i = 0; i < n; ++i) {
@@ -77,7 +81,7 @@ TEST(SimdLevels, FusedPhaseGroupMatchesTheReferenceAtEveryLevel) {
                 double dp = std::abs(phase[i] - ref);
                 worstPhase = std::max(worstPhase, std::min(dp, 2 * CV_PI - dp));
                 worstAmp = std::max(worstAmp, std::abs(amp[i] - std::hypot(S, C)));
-                worstMean = std::max(worstMean, std::abs(mean[i] - M));
+                if (withMean) worstMean = std::max(worstMean, std::abs(mean[i] - M));
                 badMax += mx[i] != peak;
             }
             EXPECT_LT(worstPhase, 3e-5) << N << " steps, " << simd::levelName(level);
