@@ -649,10 +649,21 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         for (int b = -k; b < PhaseShift3UnwrapEncoder::kPeriods - k; ++b)
             if (b + 64 >= 0 && b + 64 < 128) counts[c] += hist[b + 64];
     }
+    // Of the offsets that keep (within 1 %) the most pixels inside, the one that centres them on
+    // the screen: an object narrower than the screen fits at several offsets, and a rig is set
+    // up with the object in the middle of the projected image.
+    long bestCount = 0, total = 0;
+    double cycles = 0;  // sum of the pixels' cycle counts (bin centres)
+    for (int c = 0; c < 64; ++c) bestCount = std::max(bestCount, counts[c]);
+    for (int b = 0; b < 128; ++b) total += hist[b], cycles += hist[b] * (b - 64 + 0.5);
+    const double meanCycles = total > 0 ? cycles / total : 0.0;
     int bestK = 0;
-    long bestCount = -1;
-    for (int i = 0; i < 64; ++i)
-        if (counts[i] > bestCount) bestCount = counts[i], bestK = i + kMin;
+    double bestOff = 1e30;
+    for (int c = 0; c < 64; ++c) {
+        if (100 * counts[c] < 99 * bestCount) continue;
+        const double off = std::abs(meanCycles + (c + kMin) - 0.5 * PhaseShift3UnwrapEncoder::kPeriods);
+        if (off < bestOff) bestOff = off, bestK = c + kMin;
+    }
     if (ref) {
         const cv::Point p = refSeed;
         if (p.x < 0 || st[static_cast<long>(p.y) * w + p.x] != kDone)

@@ -15,11 +15,13 @@
 // reached from the seed stay in the mask.
 //
 // Absolute offset: spatial unwrapping knows the coordinate only up to a whole period. Without
-// a reference the decoder picks the period offset that puts the most unwrapped pixels inside
-// [0, L) (ties: the smallest), which is right whenever the view's leftmost (topmost) projector
-// column lies in the first period; give a reference (a camera pixel and its known coordinate)
-// with setReference() to make it exact (the fill then starts at the reference pixel, so every
-// pixel connected to it is absolute). The original added a fixed 6π instead.
+// a reference the decoder takes, of the period offsets that keep the most unwrapped pixels
+// (within 1 %) inside [0, L), the one whose mean coordinate is nearest the screen centre L/2.
+// A view that spans more than three periods has one such offset; a narrower object fits at
+// several, and the choice is then right when the object sits within L/8 of the middle of the
+// projected image, as a rig is usually set up. Give a reference (a camera pixel and its known
+// coordinate) with setReference() to make it exact (the fill then starts at the reference
+// pixel, so every pixel connected to it is absolute). The original added a fixed 6π instead.
 #pragma once
 
 #include <optional>

@@ -1,0 +1,63 @@
+// PhaseShift3Unwrap's absolute period offset without a reference (phase_shift_3_unwrap.h): of
+// the offsets that keep the unwrapped pixels inside the screen, the one that centres them. An
+// object narrower than the screen fits at several offsets, and its wrapped phases are the same
+// at each of them, so only a prior can choose: the rig's object in the middle of the projected
+// image. (An object one period off the centre is therefore placed a period off: that is the
+// documented ambiguity, which setReference() removes.)
+#include <gtest/gtest.h>
+
+#include "codec_test_util.h"
+#include "core/codec/codec.h"
+
+namespace sl::test {
+namespace {
+
+constexpr int kW = 912, kH = 570;  // 4 periods of 228 px
+
+// Camera columns map to projector columns u0 + slope·x (rows to rows), 640 x 480.
+SyntheticView rampView(double u0, double slope) {
+    SyntheticView s = planeView();
+    for (int y = 0; y < s.u.rows; ++y)
+        for (int x = 0; x < s.u.cols; ++x) {
+            s.u.at<double>(y, x) = u0 + slope * x + 0.02 * y;
+            s.v.at<double>(y, x) = 40.0 + 1.0 * y;
+        }
+    return s;
+}
+
+// Share of the valid pixels within 1 px of the truth, and the share decoded at all.
+struct Placement {
+    double within1px = 0, valid = 0;
+};
+Placement decodeWithoutReference(const SyntheticView& view) {
+    const CodecParams p{kW, kH, CodecDir::Horizontal};
+    auto enc = CodecRegistry::instance().createEncoder("PhaseShift3Unwrap", p);
+    auto dec = CodecRegistry::instance().createDecoder("PhaseShift3Unwrap", p);
+    Radiometry rad;
+    rad.noiseSigma = 1.0;
+    const DecodedMaps m = dec->decode(renderFrames(*enc, view, rad));
+    const CoordError e = compareCoord(m.up, view.u, m.mask, 1.0);
+    Placement r;
+    r.valid = e.completeness();
+    r.within1px = e.valid ? 1.0 - double(e.bad) / e.valid : 0.0;
+    return r;
+}
+
+// Columns 330..586 (about 1.1 periods, centred on the screen's 456): offsets −1, 0 and +1 all
+// keep every pixel on the screen. Taking the smallest of them would put every pixel one period
+// (228 px) too far left.
+TEST(UnwrapOffset, ACentredObjectNarrowerThanTheScreenGetsItsAbsoluteColumns) {
+    const Placement r = decodeWithoutReference(rampView(330.0, 0.4));
+    EXPECT_GT(r.valid, 0.95);
+    EXPECT_GT(r.within1px, 0.99) << "the period offset was not the centred one";
+}
+
+// Columns 20..852 (3.6 periods): only one offset keeps them on the screen.
+TEST(UnwrapOffset, AViewSpanningMostOfTheScreenIsPlacedByTheScreenEdges) {
+    const Placement r = decodeWithoutReference(rampView(20.0, 1.3));
+    EXPECT_GT(r.valid, 0.95);
+    EXPECT_GT(r.within1px, 0.99);
+}
+
+}  // namespace
+}  // namespace sl::test
