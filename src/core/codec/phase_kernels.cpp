@@ -309,14 +309,19 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2N(const uchar* const* row
                                                           bool coarse = false) {
     const bool pairs = N % 2 == 0 && opposedPairs(w);
     const int sel = (amp ? 1 : 0) | (mean ? 2 : 0) | (pairs ? 4 : 0);
-    if (N == 4 && pairs && !mean && quadrature(w)) {
-        if (coarse)
-            phaseGroupAvx2Fixed<N, false, false, N == 4, true, N == 4>(rows, w, n, phase, amp, mean);
-        else if (amp)
-            phaseGroupAvx2Fixed<N, true, false, N == 4, false, N == 4>(rows, w, n, phase, amp, mean);
-        else
-            phaseGroupAvx2Fixed<N, false, false, N == 4, false, N == 4>(rows, w, n, phase, amp, mean);
-    } else if (coarse && sel == 0)
+    if constexpr (N == 4) {
+        if (pairs && !mean && quadrature(w)) {
+            if (coarse)
+                phaseGroupAvx2Fixed<4, false, false, true, true, true>(rows, w, n, phase, amp, mean);
+            else if (amp)
+                phaseGroupAvx2Fixed<4, true, false, true, false, true>(rows, w, n, phase, amp, mean);
+            else
+                phaseGroupAvx2Fixed<4, false, false, true, false, true>(rows, w, n, phase, amp, mean);
+            if (maxIO) maxRowsFixed<N>(rows, n, maxIO);
+            return;
+        }
+    }
+    if (coarse && sel == 0)
         phaseGroupAvx2Fixed<N, false, false, false, true>(rows, w, n, phase, amp, mean);
     else if (coarse && sel == 4)
         phaseGroupAvx2Fixed<N, false, false, N % 2 == 0, true>(rows, w, n, phase, amp, mean);
