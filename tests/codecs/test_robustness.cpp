@@ -9,6 +9,7 @@
 #include "codec_test_util.h"
 #include "codec_tolerances.h"
 #include "core/codec/phase_shift_3_unwrap.h"
+#include "core/codec/phase_tools.h"
 
 namespace sl::test {
 namespace {
@@ -122,6 +123,43 @@ TEST_P(Robustness, DepthDiscontinuityIsDecodedOrMasked) {
             if (d < std::min(a, b) - gross || d > std::max(a, b) + gross) ++outside;
         }
     EXPECT_EQ(outside, 0) << name << ": edge pixels decoded off both surfaces";
+}
+
+// The core's recommended codec through an uncompensated projector gamma. Its bend of the 3-step
+// phase (±0.28 rad at γ = 2.2) is ±2.5 px on the 57 px fine period of this screen, and 16 times
+// that on the cue, where it picks wrong periods that the consistency test cannot see. The
+// decoder measures γ by the consistency of the two phases and undoes the bend: it must find γ
+// to 0.05, keep the view and decode it to a small fraction of a pixel, along either axis.
+TEST(CueGamma, PhaseShift2x3MeasuresAndUndoesProjectorGamma) {
+    const SyntheticView view = planeView();
+    for (CodecDir dir : {CodecDir::Horizontal, CodecDir::Vertical})
+        for (double gamma : {1.0, 1.6, 2.2, 2.8}) {
+            const CodecParams p{kW, kH, dir};
+            auto enc = CodecRegistry::instance().createEncoder("PhaseShift2x3", p);
+            auto dec = CodecRegistry::instance().createDecoder("PhaseShift2x3", p);
+            Radiometry rad;
+            rad.gamma = gamma;
+            rad.noiseSigma = 1.0;
+            const FrameSequence frames = renderFrames(*enc, view, rad);
+            const double found = pstools::estimateCueGamma(frames.data(), 16, 55.f);
+            const bool h = dir == CodecDir::Horizontal;
+            const DecodedMaps m = dec->decode(frames);
+            const double period = (h ? kW : kH) / 16.0;
+            const CoordError e = compareCoord(h ? m.up : m.vp, h ? view.u : view.v, m.mask, period / 4);
+            std::printf("[ cue gamma ] %s gamma %.1f: found %.2f, rms %.3f px, max %.3f px, valid %.1f %%, gross %ld\n",
+                        toString(dir).c_str(), gamma, found, e.rms, e.maxAbs, 100 * e.completeness(), e.bad);
+            const std::string what = toString(dir) + ", gamma " + std::to_string(gamma);
+            if (gamma == 1.0)
+                EXPECT_EQ(found, 1.0) << what << ": a linear projector must not be corrected";
+            else
+                EXPECT_NEAR(found, gamma, 0.05) << what;
+            EXPECT_EQ(e.bad, 0) << what;
+            EXPECT_GE(e.completeness(), 0.97) << what;
+            // Uncorrected (horizontal): 1.0 px rms and 40 % valid at gamma 1.6; 24 px rms, 33 % valid and
+            // 18 477 gross errors at 2.2. Corrected, the crushed dark half of the sinusoid raises the
+            // noise: 0.07 px rms at gamma 1, 0.10 at 2.2, 0.16 at 2.8.
+            EXPECT_LE(e.rms, 0.2) << what;
+        }
 }
 
 std::vector<std::string> names() {

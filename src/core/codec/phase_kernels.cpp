@@ -6,6 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <memory>
+#include <mutex>
 
 #include <opencv2/core/utility.hpp>
 
@@ -630,6 +633,16 @@ GammaPhaseCorrection::GammaPhaseCorrection(double gamma) {
         double t = std::fmod(th[j] + w * (th[j + 1] - th[j]), 2 * CV_PI);
         lut_[b] = static_cast<float>(t < 0 ? t + 2 * CV_PI : t);
     }
+}
+
+const GammaPhaseCorrection& GammaPhaseCorrection::shared(double gamma) {
+    static std::mutex mu;
+    static std::map<long, std::unique_ptr<const GammaPhaseCorrection>> cache;
+    const long key = std::lround(gamma * 100);
+    const std::lock_guard<std::mutex> lock(mu);
+    auto& c = cache[key];
+    if (!c) c = std::make_unique<const GammaPhaseCorrection>(key / 100.0);
+    return *c;
 }
 
 void GammaPhaseCorrection::apply(float* phase, int n) const {

@@ -169,6 +169,8 @@ double gammaFromThreeStepDepth(double depth);
 class GammaPhaseCorrection {
 public:
     explicit GammaPhaseCorrection(double gamma);
+    // The table for γ rounded to hundredths, built once per process and shared (thread-safe).
+    static const GammaPhaseCorrection& shared(double gamma);
     bool active() const { return !lut_.empty(); }
     void apply(float* phase, int n) const;  // in place, [0, 2π)
 

@@ -2,6 +2,10 @@
 
 #include "core/codec/avx2_math.h"
 
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
 #include <opencv2/core/utility.hpp>
 
 namespace sl::pstools {
@@ -19,14 +23,36 @@ namespace {
 
 constexpr float kSqrt3 = 1.7320508075688772f;
 
+// Temporal unwrapping of one pixel from its fine phase, cue phase and 3B: writes the coordinate,
+// the mask and the shading (the scalar rule that the vector kernels reproduce).
+SL_SIMD_INLINE void cue3Finish(float phiF, float phiC, float mag, float periods, float scale,
+                               float minShading, float maxResidual, float& coord, uchar& mask,
+                               uchar& shading) {
+    const float invTwoPi = 1.f / kTwoPi;
+    const float extent = scale * kTwoPi * periods;
+    // Period index estimate, rounded; +periods keeps the truncation argument positive.
+    const float est = (periods * phiC - phiF) * invTwoPi;
+    const int pRound = static_cast<int>(est + 0.5f + periods) - static_cast<int>(periods);
+    const float residual = std::fabs((est - static_cast<float>(pRound)) * kTwoPi);
+    // The cue wraps at the screen edge: P = periods there means period 0.
+    const int pIdx = pRound >= static_cast<int>(periods) ? pRound - static_cast<int>(periods)
+                                                         : pRound;
+    // Pixels cover [-0.5, extent - 0.5): values at or above extent - 0.5 are the left half
+    // of pixel 0 or noise at the right edge, i.e. ambiguous, and are masked.
+    const float c = (phiF + kTwoPi * static_cast<float>(pIdx)) * scale;
+    coord = c;
+    const bool ok = (mag > minShading) & (residual < maxResidual) & (pIdx >= 0) &
+                    (c < extent - 0.5f);
+    mask = ok ? 255 : 0;
+    shading = static_cast<uchar>(mag > 255.f ? 255.f : mag + 0.5f);
+}
+
 // Instantiated per instruction set by SL_SIMD_DISPATCH (util/simd_dispatch.h).
 SL_SIMD_INLINE void phaseCue3RowBody(const uchar* __restrict f0, const uchar* __restrict f1,
                   const uchar* __restrict f2, const uchar* __restrict c0,
                   const uchar* __restrict c1, const uchar* __restrict c2, int n, float periods,
                   float scale, float minShading, float maxResidual, float* __restrict coord,
                   uchar* __restrict mask, uchar* __restrict shading) {
-    const float invTwoPi = 1.f / kTwoPi;
-    const float extent = scale * kTwoPi * periods;
     for (int x = 0; x < n; ++x) {
         const float i0 = f0[x], i1 = f1[x], i2 = f2[x];
         const float a = 2.f * i0 - i1 - i2, b = kSqrt3 * (i1 - i2);
@@ -34,21 +60,8 @@ SL_SIMD_INLINE void phaseCue3RowBody(const uchar* __restrict f0, const uchar* __
         const float mag = std::sqrt(a * a + b * b);  // = 3B
         const float j0 = c0[x], j1 = c1[x], j2 = c2[x];
         const float phiC = atan2pCoarse(kSqrt3 * (j1 - j2), 2.f * j0 - j1 - j2);
-        // Period index estimate, rounded; +periods keeps the truncation argument positive.
-        const float est = (periods * phiC - phiF) * invTwoPi;
-        const int pRound = static_cast<int>(est + 0.5f + periods) - static_cast<int>(periods);
-        const float residual = std::fabs((est - static_cast<float>(pRound)) * kTwoPi);
-        // The cue wraps at the screen edge: P = periods there means period 0.
-        const int pIdx = pRound >= static_cast<int>(periods) ? pRound - static_cast<int>(periods)
-                                                             : pRound;
-        // Pixels cover [-0.5, extent - 0.5): values at or above extent - 0.5 are the left half
-        // of pixel 0 or noise at the right edge, i.e. ambiguous, and are masked.
-        const float c = (phiF + kTwoPi * static_cast<float>(pIdx)) * scale;
-        coord[x] = c;
-        const bool ok = (mag > minShading) & (residual < maxResidual) & (pIdx >= 0) &
-                        (c < extent - 0.5f);
-        mask[x] = ok ? 255 : 0;
-        shading[x] = static_cast<uchar>(mag > 255.f ? 255.f : mag + 0.5f);
+        cue3Finish(phiF, phiC, mag, periods, scale, minShading, maxResidual, coord[x], mask[x],
+                   shading[x]);
     }
 }
 
@@ -182,6 +195,141 @@ cv::Mat* allocate(const cv::Size& s, cv::Mat& coord, cv::Mat& mask, cv::Mat* sha
     return out;
 }
 
+// ---- Projector gamma (fine phase + cue) ------------------------------------------------------
+// A power-law projector response v^γ bends every 3-step phase by the same known function of the
+// phase (kernels::threeStepThroughGamma), up to ±0.28 rad at γ = 2.2, whatever the ambient light
+// and the gain. On the fine phase that is ±5 px of a 114 px period; on the cue it is multiplied
+// by the period count in the unwrapping, ±4.5 rad for 16 periods, beyond what the consistency
+// test can tell from a correct period: without a correction a third of a real scene's pixels
+// took a wrong period at γ = 2.2. Since the bend is the same function for both phases, the γ
+// whose inverse makes a sparse sample's fine and cue phases most consistent measures it.
+
+// Fine and cue phase of a sample pixel.
+struct CuePhases {
+    float fine, cue;
+};
+
+// About 3000 pixels on a regular grid: lit (3B above the mask threshold) and unclipped (a
+// clipped sample bends the phase in another way).
+std::vector<CuePhases> sampleCuePhases(const cv::Mat* f, float minShading) {
+    const cv::Size s = f[0].size();
+    const int step = std::max(2, static_cast<int>(std::sqrt(s.area() / 3000.0)));
+    std::vector<CuePhases> out;
+    for (int y = step / 2; y < s.height; y += step) {
+        const uchar* r[6];
+        for (int k = 0; k < 6; ++k) r[k] = f[k].ptr<uchar>(y);
+        for (int x = step / 2; x < s.width; x += step) {
+            int hi = 0;
+            for (int k = 0; k < 6; ++k) hi = std::max(hi, static_cast<int>(r[k][x]));
+            if (hi >= 250) continue;
+            const float i0 = r[0][x], i1 = r[1][x], i2 = r[2][x];
+            const float a = 2.f * i0 - i1 - i2, b = kSqrt3 * (i1 - i2);
+            if (!(std::sqrt(a * a + b * b) > minShading)) continue;
+            const float j0 = r[3][x], j1 = r[4][x], j2 = r[5][x];
+            out.push_back({atan2p(b, a), atan2p(kSqrt3 * (j1 - j2), 2.f * j0 - j1 - j2)});
+        }
+    }
+    return out;
+}
+
+// |consistency residual| (radians, at most π) of every sample with both phases corrected for γ.
+std::vector<float> cueResiduals(const std::vector<CuePhases>& s, float periods, double gamma) {
+    const size_t n = s.size();
+    std::vector<float> fine(n), cue(n), r(n);
+    for (size_t i = 0; i < n; ++i) {
+        fine[i] = s[i].fine;
+        cue[i] = s[i].cue;
+    }
+    const kernels::GammaPhaseCorrection& corr = kernels::GammaPhaseCorrection::shared(gamma);
+    corr.apply(fine.data(), static_cast<int>(n));
+    corr.apply(cue.data(), static_cast<int>(n));
+    for (size_t i = 0; i < n; ++i) {
+        const float e = (periods * cue[i] - fine[i]) / kTwoPi;
+        r[i] = std::fabs(e - std::nearbyint(e)) * kTwoPi;
+    }
+    return r;
+}
+
+double mean(const std::vector<float>& v) {
+    double sum = 0;
+    for (float x : v) sum += x;
+    return v.empty() ? 0 : sum / v.size();
+}
+
+// Whether residuals b are smaller than a by more than three standard errors of the paired
+// differences (so that noise alone does not pick a γ).
+bool clearlySmaller(const std::vector<float>& b, const std::vector<float>& a) {
+    double sum = 0, sq = 0;
+    for (size_t i = 0; i < a.size(); ++i) {
+        const double d = double(b[i]) - a[i];
+        sum += d;
+        sq += d * d;
+    }
+    const double n = static_cast<double>(a.size());
+    const double m = sum / n, var = std::max(0.0, sq / n - m * m);
+    return m < -3.0 * std::sqrt(var / n);
+}
+
+}  // namespace
+
+double estimateCueGamma(const cv::Mat* frames, int periods, float minShading) {
+    const std::vector<CuePhases> s = sampleCuePhases(frames, minShading);
+    if (s.size() < 200) return 1.0;
+    // The bend is told from noise and from inconsistent frames only by how it varies with the
+    // phase: a scene that spans less than about a fine period (every eighth of the fine cycle
+    // must hold 4 % of the sample) is left uncorrected. Constant frames would otherwise fit a γ.
+    int bins[8] = {0};
+    for (const CuePhases& c : s) ++bins[std::min(7, static_cast<int>(c.fine * (8 / kTwoPi)))];
+    for (int b : bins)
+        if (b < 0.04 * s.size()) return 1.0;
+    const float P = static_cast<float>(periods);
+    const std::vector<float> linear = cueResiduals(s, P, 1.0);
+    // The common case, a linear projector, costs one probe: the search runs only if γ = 1.1
+    // fits clearly better, or if more than 5 % of the sample fails the consistency test (a
+    // strong γ wraps the cue's residuals, and then 1.1 fits no better than 1).
+    long failing = 0;
+    for (float r : linear) failing += r >= kPi / 2 ? 1 : 0;
+    if (failing <= 0.05 * s.size() && !clearlySmaller(cueResiduals(s, P, 1.1), linear)) return 1.0;
+    // Grid over 1.1 … 3.0 in tenths, then hundredths around the best.
+    int best = 11;
+    double bestMean = 1e9;
+    for (int g = 11; g <= 30; ++g) {
+        const double m = mean(cueResiduals(s, P, g / 10.0));
+        if (m < bestMean) bestMean = m, best = 10 * g;
+    }
+    for (int step : {5, 2, 1}) {
+        const int centre = best;
+        for (int g : {centre - step, centre + step}) {
+            if (g < 100 || g > 300) continue;
+            const double m = mean(cueResiduals(s, P, g / 100.0));
+            if (m < bestMean) bestMean = m, best = g;
+        }
+    }
+    return clearlySmaller(cueResiduals(s, P, best / 100.0), linear) ? best / 100.0 : 1.0;
+}
+
+namespace {
+
+// The unwrapping of decodePhaseCue3 with both phases corrected for the projector response
+// (γ ≠ 1 only; scalar, one row into the scratch rows phiF and phiC).
+void phaseCue3RowGamma(const uchar* const* f, int n, const kernels::GammaPhaseCorrection& corr,
+                       float periods, float scale, float minShading, float maxResidual,
+                       float* phiF, float* phiC, float* coord, uchar* mask, uchar* shading) {
+    for (int x = 0; x < n; ++x) {
+        const float i0 = f[0][x], i1 = f[1][x], i2 = f[2][x];
+        const float a = 2.f * i0 - i1 - i2, b = kSqrt3 * (i1 - i2);
+        phiF[x] = atan2p(b, a);
+        coord[x] = std::sqrt(a * a + b * b);  // 3B until the finish
+        const float j0 = f[3][x], j1 = f[4][x], j2 = f[5][x];
+        phiC[x] = atan2p(kSqrt3 * (j1 - j2), 2.f * j0 - j1 - j2);
+    }
+    corr.apply(phiF, n);
+    corr.apply(phiC, n);
+    for (int x = 0; x < n; ++x)
+        cue3Finish(phiF[x], phiC[x], coord[x], periods, scale, minShading, maxResidual, coord[x],
+                   mask[x], shading[x]);
+}
+
 }  // namespace
 
 void decodePhaseCue3(const FrameSequence& frames, int first, const PhaseCue3Params& p,
@@ -193,6 +341,21 @@ void decodePhaseCue3(const FrameSequence& frames, int first, const PhaseCue3Para
     const float periods = static_cast<float>(p.periods);
     const float scale = p.extent / (kTwoPi * periods);
     const cv::Mat* f = &frames[first];
+    const double gamma = p.correctGamma ? estimateCueGamma(f, p.periods, p.minShading) : 1.0;
+    const kernels::GammaPhaseCorrection& corr = kernels::GammaPhaseCorrection::shared(gamma);
+    if (corr.active()) {
+        kernels::forRows(s.height, [&](int y0, int y1) {
+            kernels::RowScratch rows(2, s.width);
+            for (int y = y0; y < y1; ++y) {
+                const uchar* r[6];
+                for (int k = 0; k < 6; ++k) r[k] = f[k].ptr<uchar>(y);
+                phaseCue3RowGamma(r, s.width, corr, periods, scale, p.minShading, p.maxCueResidual,
+                                  rows.row(0), rows.row(1), coord.ptr<float>(y), mask.ptr<uchar>(y),
+                                  shading->ptr<uchar>(y));
+            }
+        });
+        return;
+    }
     cv::parallel_for_(cv::Range(0, s.height), [&](const cv::Range& r) {
         for (int y = r.start; y < r.end; ++y)
             phaseCue3Row(f[0].ptr<uchar>(y), f[1].ptr<uchar>(y), f[2].ptr<uchar>(y),

@@ -45,12 +45,21 @@ struct PhaseCue3Params {
     float minShading = 55.f;   // mask threshold on 3B (the magnitude3 scale of spec §1.2)
     // Consistency limit on |n*phi_cue - phi_fine - 2*pi*P| (radians); spec §7.3 suggests pi/2.
     float maxCueResidual = kPi / 2.f;
+    // Measure an uncompensated power-law projector response v^γ on the sequence and undo its
+    // phase error before unwrapping (estimateCueGamma); a linear projector costs one probe.
+    bool correctGamma = true;
 };
+
+// The projector's γ (1 to 3, in hundredths) that makes the fine and cue phases of a sparse
+// sample of frames[0..5] most consistent after correcting both for it; 1 unless a γ fits
+// clearly better (by three standard errors of the paired residual differences).
+double estimateCueGamma(const cv::Mat* frames, int periods, float minShading);
 
 // Decodes frames[first .. first+5] (3 fine, 3 cue) into `coord` (CV_32F, projector pixels)
 // and `mask` (CV_8U 0/255). Writes `shading` (CV_8U, sat8(3B) of the fine frames) if non-null.
 // Unwrapping: P = round((n*phi_c - phi_f)/2pi) taken modulo n (the cue wraps at the screen
-// edge), pixels failing the consistency test are masked. Parallel over rows.
+// edge), pixels failing the consistency test are masked. With p.correctGamma, both phases are
+// first corrected for a measured projector γ (when it is not 1). Parallel over rows.
 void decodePhaseCue3(const FrameSequence& frames, int first, const PhaseCue3Params& p,
                      cv::Mat& coord, cv::Mat& mask, cv::Mat* shading);
 
