@@ -61,44 +61,46 @@ TEST(RealClouds, Skull2x3AndGrayCodeCloudsAgree) {
 //   here is near 0.5 %). FastRatio, an intensity ramp, at most 2.5 % of the width; the Gray
 //   codes at most 1 px (GrayCode's bit 0 is never projected, spec §1.14) and 0.5 px
 //   (GrayCodeInverse's sub-pixel edges).
-TEST(RealGeometry, EveryCodecFollowsTheSkullCapture) {
-    SL_REQUIRE_EXAMPLE_DATA();
-    const int W = 1824, H = 1140;
+// The real skull capture's geometry: for each camera pixel the projector column it sees (the
+// skull_2x3 decode) and its gain (from the shading); pixels outside the decode mask see a dim
+// mid-screen column.
+struct SkullGeometry {
+    DecodedMaps truth;
+    cv::Mat mapx, mapy, gain;
+};
+
+SkullGeometry skullGeometry(int W, int H) {
+    SkullGeometry g;
     const CodecParams params{W, H, CodecDir::Horizontal};
-    const DecodedMaps truth = CodecRegistry::instance().createDecoder("PhaseShift2x3", params)->decode(
+    g.truth = CodecRegistry::instance().createDecoder("PhaseShift2x3", params)->decode(
         readFrameSequence(examplePath("skull_2x3")));
-    const int w = truth.up.cols, h = truth.up.rows;
-    cv::Mat mapx = truth.up.clone(), mapy(h, w, CV_32F), gain(h, w, CV_32F);
+    const int w = g.truth.up.cols, h = g.truth.up.rows;
+    g.mapx = g.truth.up.clone();
+    g.mapy.create(h, w, CV_32F);
+    g.gain.create(h, w, CV_32F);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
-            const bool ok = truth.mask.at<uchar>(y, x) != 0;
-            mapy.at<float>(y, x) = static_cast<float>(y) * H / h;
+            const bool ok = g.truth.mask.at<uchar>(y, x) != 0;
+            g.mapy.at<float>(y, x) = static_cast<float>(y) * H / h;
             // shading = 3B (spec §1.9); the pattern's amplitude is half its 255 range.
-            gain.at<float>(y, x) = ok ? std::min(1.0f, truth.shading.at<uchar>(y, x) / 3.0f * 3.2f / 255.0f) : 0.02f;
-            if (!ok) mapx.at<float>(y, x) = W / 2.0f;
+            g.gain.at<float>(y, x) =
+                ok ? std::min(1.0f, g.truth.shading.at<uchar>(y, x) / 3.0f * 3.2f / 255.0f) : 0.02f;
+            if (!ok) g.mapx.at<float>(y, x) = W / 2.0f;
         }
-    struct Expect {
-        double finestPeriod, coverage, grossShare, median;  // median: px
-    };
-    const double ph = 0.01;  // median bound of the phase codecs, in periods
-    const std::map<std::string, Expect> codecs = {
-        {"PhaseShift2x3", {W / 16.0, 0.95, 0.005, ph * W / 16.0}},
-        {"PhaseShift3", {W, 0.95, 0.005, ph * W}},
-        {"PhaseShift4", {W, 0.95, 0.005, ph * W}},
-        {"PhaseShift3FastWrap", {W, 0.95, 0.005, ph * W}},
-        {"PhaseShift2p1", {W, 0.95, 0.005, ph * W}},
-        {"FastRatio", {W, 0.95, 0.005, 0.025 * W}},
-        {"PhaseShift3Unwrap", {W / 4.0, 0.90, 0.005, ph * W / 4.0}},
-        {"PhaseShiftNStep", {W / 24.0, 0.95, 0.005, ph * W / 24.0}},
-        {"PhaseShiftDescatter", {W / 16.0, 0.60, 0.01, ph * W / 16.0}},
-        {"PhaseShiftModulated", {W / 24.0, 0.95, 0.005, ph * W / 24.0}},
-        {"PhaseShiftMicro", {70.0, 0.95, 0.005, ph * 70.0}},
-        {"GrayCode", {2.0, 0.95, 0.005, 1.0}},
-        {"GrayCodeInverse", {1.0, 0.95, 0.005, 0.5}},
-        {"GrayCodePhaseShift", {W / 32.0, 0.95, 0.005, ph * W / 32.0}},
-        {"PhaseShiftHeterodyne", {W / 70.0, 0.95, 0.005, ph * W / 70.0}},
-        {"PhaseShiftN", {W / 32.0, 0.95, 0.005, ph * W / 32.0}},
-    };
+    return g;
+}
+
+struct GeometryExpect {
+    double finestPeriod, coverage, grossShare, median;  // median: px
+};
+
+// Renders every listed codec's patterns through the geometry (projector response v^gamma,
+// ambient 8, 1.5 grey levels of noise), decodes them and checks coverage of the lit pixels, the
+// share of errors beyond a quarter of the finest period (at least 4 px) and the median error.
+void checkCodecsThrough(const SkullGeometry& g, int W, int H, double gamma,
+                        const std::map<std::string, GeometryExpect>& codecs) {
+    const CodecParams params{W, H, CodecDir::Horizontal};
+    const int w = g.truth.up.cols, h = g.truth.up.rows;
     for (const auto& [name, e] : codecs) {
         auto enc = CodecRegistry::instance().createEncoder(name, params);
         auto dec = CodecRegistry::instance().createDecoder(name, params);
@@ -106,10 +108,12 @@ TEST(RealGeometry, EveryCodecFollowsTheSkullCapture) {
         FrameSequence frames;
         for (int k = 0; k < enc->numPatterns(); ++k) {
             cv::Mat pattern, seen, noise(h, w, CV_32F), frame;
-            enc->fullPattern(k).convertTo(pattern, CV_32F);
-            cv::remap(pattern, seen, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+            enc->fullPattern(k).convertTo(pattern, CV_32F, 1.0 / 255);
+            if (gamma != 1.0) cv::pow(pattern, gamma, pattern);
+            pattern *= 255.0f;
+            cv::remap(pattern, seen, g.mapx, g.mapy, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
             rng.fill(noise, cv::RNG::NORMAL, 0, 1.5);
-            cv::Mat v = 8.0f + seen.mul(gain) + noise;
+            cv::Mat v = 8.0f + seen.mul(g.gain) + noise;
             v.convertTo(frame, CV_8U);
             frames.push_back(frame);
         }
@@ -119,10 +123,10 @@ TEST(RealGeometry, EveryCodecFollowsTheSkullCapture) {
         std::vector<float> err;
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x) {
-                if (!truth.mask.at<uchar>(y, x)) continue;
+                if (!g.truth.mask.at<uchar>(y, x)) continue;
                 ++lit;
                 if (!got.mask.at<uchar>(y, x)) continue;
-                const float d = std::abs(got.up.at<float>(y, x) - truth.up.at<float>(y, x));
+                const float d = std::abs(got.up.at<float>(y, x) - g.truth.up.at<float>(y, x));
                 err.push_back(d);
                 gross += d > grossAt;
             }
@@ -130,12 +134,63 @@ TEST(RealGeometry, EveryCodecFollowsTheSkullCapture) {
         std::nth_element(err.begin(), err.begin() + err.size() / 2, err.end());
         const double coverage = double(err.size()) / lit, share = double(gross) / err.size();
         const double median = err[err.size() / 2];
-        std::printf("[ real geometry ] %-20s coverage %.3f, median error %.3f px, beyond %.0f px %.4f\n",
-                    name.c_str(), coverage, median, grossAt, share);
+        std::printf("[ real geometry ] gamma %.1f %-20s coverage %.3f, median error %.3f px, beyond %.0f px %.4f\n",
+                    gamma, name.c_str(), coverage, median, grossAt, share);
         EXPECT_GE(coverage, e.coverage) << name;
         EXPECT_LE(share, e.grossShare) << name << ": period errors";
         EXPECT_LE(median, e.median) << name;
     }
+}
+
+TEST(RealGeometry, EveryCodecFollowsTheSkullCapture) {
+    SL_REQUIRE_EXAMPLE_DATA();
+    const int W = 1824, H = 1140;
+    const double ph = 0.01;  // median bound of the phase codecs, in periods
+    checkCodecsThrough(skullGeometry(W, H), W, H, 1.0,
+                       {
+                           {"PhaseShift2x3", {W / 16.0, 0.95, 0.005, ph * W / 16.0}},
+                           {"PhaseShift3", {W, 0.95, 0.005, ph * W}},
+                           {"PhaseShift4", {W, 0.95, 0.005, ph * W}},
+                           {"PhaseShift3FastWrap", {W, 0.95, 0.005, ph * W}},
+                           {"PhaseShift2p1", {W, 0.95, 0.005, ph * W}},
+                           {"FastRatio", {W, 0.95, 0.005, 0.025 * W}},
+                           {"PhaseShift3Unwrap", {W / 4.0, 0.90, 0.005, ph * W / 4.0}},
+                           {"PhaseShiftNStep", {W / 24.0, 0.95, 0.005, ph * W / 24.0}},
+                           {"PhaseShiftDescatter", {W / 16.0, 0.60, 0.01, ph * W / 16.0}},
+                           {"PhaseShiftModulated", {W / 24.0, 0.95, 0.005, ph * W / 24.0}},
+                           {"PhaseShiftMicro", {70.0, 0.95, 0.005, ph * 70.0}},
+                           {"GrayCode", {2.0, 0.95, 0.005, 1.0}},
+                           {"GrayCodeInverse", {1.0, 0.95, 0.005, 0.5}},
+                           {"GrayCodePhaseShift", {W / 32.0, 0.95, 0.005, ph * W / 32.0}},
+                           {"PhaseShiftHeterodyne", {W / 70.0, 0.95, 0.005, ph * W / 70.0}},
+                           {"PhaseShiftN", {W / 32.0, 0.95, 0.005, ph * W / 32.0}},
+                       });
+}
+
+// The same geometry through an uncompensated projector gamma of 2.2, for the codecs with more
+// than one period, where the bend of a 3-step cue becomes a period error. Measured (coverage,
+// share beyond a quarter period, median): PhaseShift2x3 0.978 / 0 / 0.31 px (0.28 / 0.43 / 5.3 px
+// before it measured gamma); PhaseShiftN 0.998 / 0 / 0.08 (0.67 kept before); PhaseShiftNStep
+// 0.929 / 0.0010 / 0.10 (0.78 / 0.0015); PhaseShiftModulated 0.889 / 0.0006 / 0.23 (0.82 /
+// 0.0008 / 0.41, its depth-based estimate found 2.02); PhaseShiftMicro 0.998 / 0.0034 / 0.25;
+// PhaseShiftDescatter 0.638 / 0.021 / 0.81; the Gray-code hybrids and Heterodyne as at gamma 1.
+// The remaining period errors are in the dimmest, most crushed pixels.
+TEST(RealGeometry, MultiPeriodCodecsThroughProjectorGamma) {
+    SL_REQUIRE_EXAMPLE_DATA();
+    const int W = 1824, H = 1140;
+    const double ph = 0.01;
+    checkCodecsThrough(skullGeometry(W, H), W, H, 2.2,
+                       {
+                           {"PhaseShift2x3", {W / 16.0, 0.95, 0.001, 0.5}},
+                           {"PhaseShiftN", {W / 32.0, 0.97, 0.001, ph * W / 32.0}},
+                           {"PhaseShiftNStep", {W / 24.0, 0.90, 0.003, ph * W / 24.0}},
+                           {"PhaseShiftModulated", {W / 24.0, 0.85, 0.002, 0.4}},
+                           {"PhaseShiftMicro", {70.0, 0.95, 0.006, 0.4}},
+                           {"PhaseShiftDescatter", {W / 16.0, 0.55, 0.03, 1.2}},
+                           {"GrayCodePhaseShift", {W / 32.0, 0.95, 0.001, ph * W / 32.0}},
+                           {"PhaseShiftHeterodyne", {W / 70.0, 0.95, 0.001, ph * W / 70.0}},
+                           {"GrayCodeInverse", {1.0, 0.95, 0.001, 0.5}},
+                       });
 }
 
 }  // namespace

@@ -79,13 +79,16 @@ TEST_P(Robustness, ProjectorGammaCausesNoGrossErrors) {
         // dark level, fast_ratio.h): the whole view is masked (0 % valid at gamma 2.2).
         EXPECT_LT(o.err.completeness(), 0.01) << name << ": uncompensated gamma not detected";
     } else {
-        // PhaseShiftModulated measures gamma on its ambient-free carrier and corrects the phase
-        // (phase_shift_modulated.cpp): 100 % valid, 0.03 px rms at gamma 2.2. PhaseShiftMicro
-        // fits gamma by its match residual and linearises (phase_shift_micro.cpp): 100 % valid,
-        // 0.04 px rms. PhaseShiftDescatter fits gamma by the constancy of its fine/cue amplitude
-        // ratio and linearises (phase_shift_descatter.cpp): 80.6 % valid (82 % at gamma 1, its
-        // single-axis ambiguity mask), 0.15 px rms.
-        EXPECT_GE(o.err.completeness(), 0.5) << name;
+        // PhaseShiftModulated, PhaseShiftN and PhaseShiftNStep measure gamma by the consistency
+        // of their phase chain and undo the 3-step bend (kernels::gammaFromChainConsistency):
+        // 100 % valid, 0.008–0.03 px rms at gamma 2.2 (PhaseShiftN kept 81 % and NStep 87 %
+        // before, masking the cue's period errors). PhaseShiftMicro fits gamma by its match
+        // residual and linearises (phase_shift_micro.cpp): 100 % valid, 0.04 px rms.
+        // PhaseShiftDescatter fits gamma by the constancy of its fine/cue amplitude ratio and
+        // linearises (phase_shift_descatter.cpp): 80.6 % valid (82 % at gamma 1, its single-axis
+        // ambiguity mask), 0.15 px rms. The others are insensitive or one-period (no period to
+        // get wrong): 99.3–100 % valid.
+        EXPECT_GE(o.err.completeness(), name == "PhaseShiftDescatter" ? 0.75 : 0.97) << name;
     }
 }
 

@@ -23,6 +23,10 @@ struct PhaseChainOptions {
     float shadingScale = 1.0f;   // shading = sat8(shadingScale · B)
     float minAmplitude = 0.0f;   // mask: B > minAmplitude (grey levels)
     bool maskSaturated = true;   // mask pixels where any frame of the chain reads 255
+    // Measure an uncompensated projector γ by the chain's consistency and undo its bend of the
+    // 3-step groups' phases (kernels::gammaFromChainConsistency; chains of two or more groups
+    // with a 3-step group). A linear projector costs one probe on a ~3000-pixel sample.
+    bool correctGamma = true;
 };
 
 AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& coarseToFine,

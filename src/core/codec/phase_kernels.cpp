@@ -645,6 +645,92 @@ const GammaPhaseCorrection& GammaPhaseCorrection::shared(double gamma) {
     return *c;
 }
 
+namespace {
+
+// Per sample pixel: the summed |consistency residual| (radians) of the chain's levels after
+// correcting the bent groups for γ, and whether any level fails the test (≥ π/2).
+void chainResiduals(const ChainSample& ph, const std::vector<double>& period, const std::vector<bool>& bent,
+                    double gamma, std::vector<float>& r, long* failing) {
+    const size_t n = ph[0].size(), G = ph.size();
+    const GammaPhaseCorrection& corr = GammaPhaseCorrection::shared(gamma);
+    std::vector<std::vector<float>> c(G);
+    for (size_t g = 0; g < G; ++g) {
+        c[g] = ph[g];
+        if (bent[g]) corr.apply(c[g].data(), static_cast<int>(n));
+    }
+    r.assign(n, 0.0f);
+    if (failing) *failing = 0;
+    for (size_t i = 0; i < n; ++i) {
+        double coord = c[0][i] / (2 * CV_PI) * period[0];  // axis fractions
+        bool fail = false;
+        for (size_t g = 1; g < G; ++g) {
+            const double t = coord / period[g] - c[g][i] / (2 * CV_PI);
+            const double k = std::nearbyint(t);
+            const double res = std::fabs(t - k) * 2 * CV_PI;
+            r[i] += static_cast<float>(res);
+            fail |= res >= CV_PI / 2;
+            coord = (c[g][i] / (2 * CV_PI) + k) * period[g];
+        }
+        if (failing) *failing += fail ? 1 : 0;
+    }
+}
+
+double meanOf(const std::vector<float>& v) {
+    double sum = 0;
+    for (float x : v) sum += x;
+    return v.empty() ? 0 : sum / v.size();
+}
+
+// Whether residuals b are smaller than a by more than three standard errors of the paired
+// differences (so that noise alone does not pick a γ).
+bool clearlySmaller(const std::vector<float>& b, const std::vector<float>& a) {
+    double sum = 0, sq = 0;
+    for (size_t i = 0; i < a.size(); ++i) {
+        const double d = double(b[i]) - a[i];
+        sum += d;
+        sq += d * d;
+    }
+    const double n = static_cast<double>(a.size());
+    const double m = sum / n, var = std::max(0.0, sq / n - m * m);
+    return m < -3.0 * std::sqrt(var / n);
+}
+
+}  // namespace
+
+double gammaFromChainConsistency(const ChainSample& ph, const std::vector<double>& period,
+                                 const std::vector<bool>& bent) {
+    CV_Assert(ph.size() >= 2 && period.size() == ph.size() && bent.size() == ph.size());
+    const size_t n = ph[0].size();
+    if (n < 200) return 1.0;
+    int bins[8] = {0};
+    for (float f : ph.back()) ++bins[std::min(7, std::max(0, static_cast<int>(f * (8 / kTwoPi))))];
+    for (int b : bins)
+        if (b < 0.015 * n) return 1.0;  // uniform: 12.5 %; the bend alone leaves ≥ 4.6 % up to γ = 3
+    std::vector<float> linear, r;
+    long failing = 0;
+    chainResiduals(ph, period, bent, 1.0, linear, &failing);
+    if (failing <= 0.05 * n) {
+        chainResiduals(ph, period, bent, 1.1, r, nullptr);
+        if (!clearlySmaller(r, linear)) return 1.0;
+    }
+    int best = 110;
+    double bestMean = 1e9;
+    auto tryGamma = [&](int hundredths) {
+        if (hundredths < 100 || hundredths > 300) return;
+        chainResiduals(ph, period, bent, hundredths / 100.0, r, nullptr);
+        const double m = meanOf(r);
+        if (m < bestMean) bestMean = m, best = hundredths;
+    };
+    for (int g = 110; g <= 300; g += 10) tryGamma(g);
+    for (int step : {5, 2, 1}) {
+        const int centre = best;
+        tryGamma(centre - step);
+        tryGamma(centre + step);
+    }
+    chainResiduals(ph, period, bent, best / 100.0, r, nullptr);
+    return clearlySmaller(r, linear) ? best / 100.0 : 1.0;
+}
+
 void GammaPhaseCorrection::apply(float* phase, int n) const {
     if (lut_.empty()) return;
     const float sc = kBins / kTwoPi;

@@ -179,4 +179,24 @@ private:
     std::vector<float> lut_;
 };
 
+// Phases of a pixel sample for every group of a temporal chain: [group][pixel], in [0, 2π).
+using ChainSample = std::vector<std::vector<float>>;
+// The projector γ of a chain of phase groups (coarsest first; group 0 spans the axis once),
+// measured by their temporal consistency. A power law v^γ bends the phase of every 3-step group
+// of full-contrast sinusoids by the same known function of the phase (up to ±0.28 rad at
+// γ = 2.2; groups of more steps are insensitive to the low harmonics). Unwrapping multiplies a
+// cue's bend by the period ratio, so a strong γ makes wrong periods that the consistency test,
+// which sees residuals modulo 2π only, cannot tell from right ones. The γ (1 to 3, tenths, then
+// hundredths around the best) whose correction of the `bent` groups leaves the smallest mean
+// consistency residual is the estimate; 1 unless it beats 1 by three standard errors of the
+// paired residual differences. A linear projector costs one probe: the search runs only if
+// γ = 1.1 fits clearly better, or if more than 5 % of the sample fails the consistency test (a
+// strong γ wraps the residuals, and then 1.1 fits no better than 1). A sample whose finest
+// phases leave an eighth of the cycle nearly empty (under 1.5 % of the sample: a scene smaller
+// than about one fine period, or constant frames, which any γ could fit) or of under 200 pixels
+// gives 1. `period`: the groups'
+// periods as fractions of the axis.
+double gammaFromChainConsistency(const ChainSample& phases, const std::vector<double>& period,
+                                 const std::vector<bool>& bent);
+
 }  // namespace sl::kernels

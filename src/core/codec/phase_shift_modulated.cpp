@@ -190,33 +190,35 @@ void groupRows(const FrameSequence& frames, int axis, int y, const uchar* g[9]) 
 }
 
 // Projector response self-calibration. D_j is proportional to the carrier seen through the
-// projector response R: D_j ∝ R(½ + ½cos(θ − 2πj/3)), free of ambient light. For a linear
-// projector its 3-step modulation depth B_D / mean(D) is exactly 1 at every pixel, whatever the
-// scene; a power law R(v) = v^γ raises it (mean depth 1.38 at γ = 2.2). The mean depth over
-// well-lit, unclipped pixels of every 16th row (~140 k samples at 1688×1352, a small fraction
-// of the decode) therefore measures γ; the 3-step phase error of a full-contrast sinusoid seen
-// through v^γ (up to ±0.28 rad at γ = 2.2, i.e. ±4.5 % of the axis on the one-period cue) is
-// then a known function of the phase that is inverted for the cue and the fine phase alike.
-double estimateGamma(const FrameSequence& frames, int axis, int cueFrame) {
-    const int n = frames[0].cols;
+// projector response R, free of ambient light, and the product patterns are separable, so a
+// power law R(v) = v^γ bends the demodulated phase exactly as it bends a 3-step phase of one
+// full-contrast sinusoid, and the cue's alike (up to ±0.28 rad at γ = 2.2, ±4.5 % of the axis on
+// the one-period cue). The γ is measured by the consistency of the two phases on a sample of
+// about 3000 well-lit, unclipped pixels (kernels::gammaFromChainConsistency). The mean 3-step
+// modulation depth of D, which is 1 for a linear projector, measured it before; but a camera's
+// blur (and the interpolation of a rendering) lowers the depth of the 24-period carrier, which
+// biased the estimate by −0.2 at γ = 2.2 on the real skull capture's geometry.
+double estimateGamma(const FrameSequence& frames, int axis, int cueFrame, int periods) {
+    const cv::Size size = frames[0].size();
+    const int n = size.width;
+    const int step = std::max(2, static_cast<int>(std::sqrt(size.area() / 3000.0)));
     kernels::RowScratch s(4, n);
     std::vector<uchar> clip(n), shade(n);
-    double sum = 0;
-    long count = 0;
-    for (int y = 8; y < frames[0].rows; y += 16) {
+    kernels::ChainSample sample(2);
+    for (int y = step / 2; y < size.height; y += step) {
         const uchar* g[9];
         groupRows(frames, axis, y, g);
         const uchar* cue[3] = {frames[cueFrame].ptr<uchar>(y), frames[cueFrame + 1].ptr<uchar>(y),
                                frames[cueFrame + 2].ptr<uchar>(y)};
         float *phase = s.row(0), *amp = s.row(1), *dmean = s.row(2), *cphase = s.row(3);
         modulatedPass1(g, cue, 0, n, phase, amp, dmean, cphase, clip.data(), shade.data());
-        for (int i = 0; i < n; ++i) {
-            if (clip[i] || !(amp[i] >= 20.0f) || !(dmean[i] > 0)) continue;
-            sum += amp[i] / dmean[i];
-            ++count;
+        for (int i = step / 2; i < n; i += step) {
+            if (clip[i] || !(amp[i] >= 20.0f)) continue;
+            sample[0].push_back(cphase[i]);
+            sample[1].push_back(phase[i]);
         }
     }
-    return count > 100 ? kernels::gammaFromThreeStepDepth(sum / count) : 1.0;
+    return kernels::gammaFromChainConsistency(sample, {1.0, 1.0 / periods}, {true, true});
 }
 }  // namespace
 
@@ -268,8 +270,8 @@ DecodedMaps PhaseShiftModulatedDecoder::decode(const FrameSequence& frames) cons
     const bool doH = hasHorizontal(params_.dir), doV = hasVertical(params_.dir);
     if (doH) out.up.create(size, CV_32F);
     if (doV) out.vp.create(size, CV_32F);
-    const double gamma = estimateGamma(frames, doH ? 0 : 1, 9);
-    const kernels::GammaPhaseCorrection corr(gamma);
+    const double gamma = estimateGamma(frames, doH ? 0 : 1, 9, doH ? kPeriodsX : kPeriodsY);
+    const kernels::GammaPhaseCorrection& corr = kernels::GammaPhaseCorrection::shared(gamma);
     kernels::forRows(size.height, [&](int r0, int r1) {
         kernels::RowScratch s(4, n);
         float *phase = s.row(0), *amp = s.row(1), *dmean = s.row(2), *cphase = s.row(3);

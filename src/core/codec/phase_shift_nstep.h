@@ -1,9 +1,9 @@
 // PhaseShiftNStep (spec §1.10): 9 fine sinusoids with 24 periods across the axis
 // (phaseVector(L, 2πk/9, L/24)), then a 3-step single-period cue. Decoded with the N-step
 // weights and temporal unwrapping with the consistency test. Fixes the original's vertical
-// scale (it used W instead of H) and its redundant second DFT. The cue's phase is corrected for
-// the projector's 2nd harmonic, measured once per sequence on the 9-step group (a 3-step group
-// aliases it onto the fundamental), so an uncompensated gamma does not break the period choice.
+// scale (it used W instead of H) and its redundant second DFT. An uncompensated projector gamma
+// is measured by the chain's consistency and its bend of the 3-step cue undone
+// (decodePhaseChain), so it does not break the period choice.
 #pragma once
 
 #include "core/codec/phase_chain.h"

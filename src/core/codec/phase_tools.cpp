@@ -196,25 +196,15 @@ cv::Mat* allocate(const cv::Size& s, cv::Mat& coord, cv::Mat& mask, cv::Mat* sha
 }
 
 // ---- Projector gamma (fine phase + cue) ------------------------------------------------------
-// A power-law projector response v^γ bends every 3-step phase by the same known function of the
-// phase (kernels::threeStepThroughGamma), up to ±0.28 rad at γ = 2.2, whatever the ambient light
-// and the gain. On the fine phase that is ±5 px of a 114 px period; on the cue it is multiplied
-// by the period count in the unwrapping, ±4.5 rad for 16 periods, beyond what the consistency
-// test can tell from a correct period: without a correction a third of a real scene's pixels
-// took a wrong period at γ = 2.2. Since the bend is the same function for both phases, the γ
-// whose inverse makes a sparse sample's fine and cue phases most consistent measures it.
+// See kernels::gammaFromChainConsistency: the pair is a two-group chain, cue then fine, both
+// 3-step and both bent.
 
-// Fine and cue phase of a sample pixel.
-struct CuePhases {
-    float fine, cue;
-};
-
-// About 3000 pixels on a regular grid: lit (3B above the mask threshold) and unclipped (a
-// clipped sample bends the phase in another way).
-std::vector<CuePhases> sampleCuePhases(const cv::Mat* f, float minShading) {
+// Fine and cue phases of about 3000 pixels on a regular grid: lit (3B above the mask
+// threshold) and unclipped (a clipped sample bends the phase in another way).
+kernels::ChainSample sampleCuePhases(const cv::Mat* f, float minShading) {
     const cv::Size s = f[0].size();
     const int step = std::max(2, static_cast<int>(std::sqrt(s.area() / 3000.0)));
-    std::vector<CuePhases> out;
+    kernels::ChainSample out(2);
     for (int y = step / 2; y < s.height; y += step) {
         const uchar* r[6];
         for (int k = 0; k < 6; ++k) r[k] = f[k].ptr<uchar>(y);
@@ -226,86 +216,18 @@ std::vector<CuePhases> sampleCuePhases(const cv::Mat* f, float minShading) {
             const float a = 2.f * i0 - i1 - i2, b = kSqrt3 * (i1 - i2);
             if (!(std::sqrt(a * a + b * b) > minShading)) continue;
             const float j0 = r[3][x], j1 = r[4][x], j2 = r[5][x];
-            out.push_back({atan2p(b, a), atan2p(kSqrt3 * (j1 - j2), 2.f * j0 - j1 - j2)});
+            out[0].push_back(atan2p(kSqrt3 * (j1 - j2), 2.f * j0 - j1 - j2));
+            out[1].push_back(atan2p(b, a));
         }
     }
     return out;
 }
 
-// |consistency residual| (radians, at most π) of every sample with both phases corrected for γ.
-std::vector<float> cueResiduals(const std::vector<CuePhases>& s, float periods, double gamma) {
-    const size_t n = s.size();
-    std::vector<float> fine(n), cue(n), r(n);
-    for (size_t i = 0; i < n; ++i) {
-        fine[i] = s[i].fine;
-        cue[i] = s[i].cue;
-    }
-    const kernels::GammaPhaseCorrection& corr = kernels::GammaPhaseCorrection::shared(gamma);
-    corr.apply(fine.data(), static_cast<int>(n));
-    corr.apply(cue.data(), static_cast<int>(n));
-    for (size_t i = 0; i < n; ++i) {
-        const float e = (periods * cue[i] - fine[i]) / kTwoPi;
-        r[i] = std::fabs(e - std::nearbyint(e)) * kTwoPi;
-    }
-    return r;
-}
-
-double mean(const std::vector<float>& v) {
-    double sum = 0;
-    for (float x : v) sum += x;
-    return v.empty() ? 0 : sum / v.size();
-}
-
-// Whether residuals b are smaller than a by more than three standard errors of the paired
-// differences (so that noise alone does not pick a γ).
-bool clearlySmaller(const std::vector<float>& b, const std::vector<float>& a) {
-    double sum = 0, sq = 0;
-    for (size_t i = 0; i < a.size(); ++i) {
-        const double d = double(b[i]) - a[i];
-        sum += d;
-        sq += d * d;
-    }
-    const double n = static_cast<double>(a.size());
-    const double m = sum / n, var = std::max(0.0, sq / n - m * m);
-    return m < -3.0 * std::sqrt(var / n);
-}
-
 }  // namespace
 
 double estimateCueGamma(const cv::Mat* frames, int periods, float minShading) {
-    const std::vector<CuePhases> s = sampleCuePhases(frames, minShading);
-    if (s.size() < 200) return 1.0;
-    // The bend is told from noise and from inconsistent frames only by how it varies with the
-    // phase: a scene that spans less than about a fine period (every eighth of the fine cycle
-    // must hold 4 % of the sample) is left uncorrected. Constant frames would otherwise fit a γ.
-    int bins[8] = {0};
-    for (const CuePhases& c : s) ++bins[std::min(7, static_cast<int>(c.fine * (8 / kTwoPi)))];
-    for (int b : bins)
-        if (b < 0.04 * s.size()) return 1.0;
-    const float P = static_cast<float>(periods);
-    const std::vector<float> linear = cueResiduals(s, P, 1.0);
-    // The common case, a linear projector, costs one probe: the search runs only if γ = 1.1
-    // fits clearly better, or if more than 5 % of the sample fails the consistency test (a
-    // strong γ wraps the cue's residuals, and then 1.1 fits no better than 1).
-    long failing = 0;
-    for (float r : linear) failing += r >= kPi / 2 ? 1 : 0;
-    if (failing <= 0.05 * s.size() && !clearlySmaller(cueResiduals(s, P, 1.1), linear)) return 1.0;
-    // Grid over 1.1 … 3.0 in tenths, then hundredths around the best.
-    int best = 11;
-    double bestMean = 1e9;
-    for (int g = 11; g <= 30; ++g) {
-        const double m = mean(cueResiduals(s, P, g / 10.0));
-        if (m < bestMean) bestMean = m, best = 10 * g;
-    }
-    for (int step : {5, 2, 1}) {
-        const int centre = best;
-        for (int g : {centre - step, centre + step}) {
-            if (g < 100 || g > 300) continue;
-            const double m = mean(cueResiduals(s, P, g / 100.0));
-            if (m < bestMean) bestMean = m, best = g;
-        }
-    }
-    return clearlySmaller(cueResiduals(s, P, best / 100.0), linear) ? best / 100.0 : 1.0;
+    return kernels::gammaFromChainConsistency(sampleCuePhases(frames, minShading), {1.0, 1.0 / periods},
+                                              {true, true});
 }
 
 namespace {
