@@ -96,6 +96,12 @@ constexpr float kInvSqrt3 = 0.57735026918962576f;
 // candidate beats the true one by RSS_2 − RSS_1 > τ·σ² only with probability ≤ Φ(−√τ); τ = 25
 // is a 5σ test (~3·10⁻⁷ per pixel).
 constexpr float kMarginSigma2 = 25.0f;
+// The same test through a fitted γ, against the cruder noise estimate κ/G² of gammaNoise (one
+// median over the sample; the linearisation's slope varies with the phase): a 3σ test. Through
+// the skull capture's geometry at γ = 2.2 it keeps 93.5 % of the pixels and leaves 0.01 % of
+// them a period off (0.34 % without the test; τ = 25 kept 64.5 %); at γ = 2.8, 61.5 % and
+// 0.04 % (2.4 % without).
+constexpr float kGammaMarginSigma2 = 9.0f;
 
 // Best and runner-up candidate of one pixel: returns the best index, D1 and D2 (sums over the
 // nine pitches). KP is the padded candidate count (compile-time, so the loops vectorise).
@@ -155,7 +161,7 @@ struct GammaModel {
 };
 bool gammaPixel(const uchar* const* I, int x, float measured, const GammaModel& gm,
                 const MicroTables& tab, float binScale, float& theta, int& best, float& d1,
-                float& d2) {
+                float& d2, float* gain = nullptr) {
     theta = measured;
     gm.corr.apply(&theta, 1);
     // Model values of the three shifted frames (phase shifts +2πk/3, see the encoder).
@@ -170,6 +176,7 @@ bool gammaPixel(const uchar* const* I, int x, float measured, const GammaModel& 
     if (!(sxx > 1e-6f)) return false;
     const float G = sxy / sxx, A0 = mi - G * ms;
     if (!(G > 10)) return false;
+    if (gain) *gain = G;
     float v[9];
     const float invG = 1.0f / G;
     for (int i = 0; i < 9; ++i) {
@@ -702,6 +709,29 @@ double gammaResidual(const cv::Mat* frames, const std::vector<cv::Point>& pixels
     }
     return count > 50 ? sum / count : 1e9;
 }
+
+// Noise of a sequence seen through a fitted γ, in the linearised units of gammaPixel's D1 and
+// D2: a frame's noise σ (DN) becomes about σ/G there (G: the pixel's fitted gain, the
+// linearisation's slope varies around 1/G with the phase), so κ = median over the sampled
+// pixels of G²·D1/9, divided by the median of χ²₉/9 (0.934), gives one frame's variance κ/G².
+float gammaNoise(const cv::Mat* frames, const std::vector<cv::Point>& pixels, const GammaModel& gm,
+                 const MicroTables& tab, float binScale) {
+    std::vector<float> s;
+    s.reserve(pixels.size());
+    for (const cv::Point& p : pixels) {
+        const uchar* I[12];
+        for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(p.y);
+        const float i0 = I[0][p.x], i1 = I[1][p.x], i2 = I[2][p.x];
+        const float C = (2.0f / 3.0f) * (i0 - 0.5f * (i1 + i2)), S = kInvSqrt3 * (i2 - i1);
+        float theta, d1, d2, G;
+        int best;
+        if (gammaPixel(I, p.x, kernels::atan2p(S, C), gm, tab, binScale, theta, best, d1, d2, &G))
+            s.push_back(G * G * d1 / 9.0f);
+    }
+    if (s.size() < 50) return 0.0f;
+    std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
+    return s[s.size() / 2] / 0.934f;
+}
 }  // namespace
 
 AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
@@ -735,6 +765,7 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     }
     const bool linear = gamma == 1.0;
     const GammaModel& gm = gammaModel(gamma);
+    const float kappa = linear ? 0.0f : gammaNoise(frames, st.pixels, gm, tab, binScale);
     // Rows are processed in chunks of 256 pixels, so that the passes' scratch (~25 kB) stays in
     // the L1 cache between them.
     constexpr int kChunk = 256;
@@ -756,12 +787,15 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
                 // Non-linear projector: per-pixel linearisation through the fitted γ (no
                 // refinement: the twelve-frame model above is linear in the pattern).
                 for (int x = 0; x < len; ++x) {
-                    float theta = 0, d1 = 1e9f, d2 = 1e9f;
+                    float theta = 0, d1 = 1e9f, d2 = 1e9f, G = 1;
                     int best = 0;
                     const bool ok = s.r.valid[x] &&
-                                    gammaPixel(I, x, s.r.theta[x], gm, tab, binScale, theta, best, d1, d2);
+                                    gammaPixel(I, x, s.r.theta[x], gm, tab, binScale, theta, best, d1, d2, &G);
                     const float coord = (theta / kernels::kTwoPi + best - 1) * p0;
-                    const bool good = ok && d1 < 0.9f && coord < a.length - 0.5f && coord >= -0.5f;
+                    // The likelihood margin of the linear decoder, in linearised units.
+                    const float var = kappa / (G * G);
+                    const bool good = ok && d1 < 0.9f && d2 - d1 > kGammaMarginSigma2 * var &&
+                                      coord < a.length - 0.5f && coord >= -0.5f;
                     u[x] = good ? coord : 0.0f;
                     m[x] = good ? 255 : 0;
                 }
