@@ -4,6 +4,8 @@
 // Codecs with real example captures (PhaseShift2x3: skull_2x3, GrayCode: skull_gray) use them;
 // every other codec gets frames rendered from its own patterns through a smooth synthetic
 // camera-to-projector mapping with mild noise, so new codecs are benchmarked automatically.
+// Gamma2.2/… decodes frames rendered through a projector response v^2.2, which sends the codecs
+// that measure it down their corrected paths.
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -47,7 +49,7 @@ sl::CalibrationData calibration() {
 // row codes are consistent with it and "both" triangulates like a real capture: each camera
 // pixel's ray meets the surface z = 450 + 40·sin(x/150)·cos(y/120) mm, and the point is
 // projected into the projector with its distortion.
-sl::FrameSequence synthesize(const sl::Encoder& enc, const sl::CalibrationData& cal) {
+sl::FrameSequence synthesize(const sl::Encoder& enc, const sl::CalibrationData& cal, double gamma = 1.0) {
     const cv::Size cam = cal.frameSize();
     std::vector<cv::Point2f> pix;
     pix.reserve(cam.area());
@@ -76,8 +78,13 @@ sl::FrameSequence synthesize(const sl::Encoder& enc, const sl::CalibrationData& 
     std::mt19937 rng(7);
     sl::FrameSequence frames;
     for (int k = 0; k < enc.numPatterns(); ++k) {
-        cv::Mat f;
-        cv::remap(enc.fullPattern(k), f, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+        cv::Mat f, p = enc.fullPattern(k);
+        if (gamma != 1.0) {  // projector response v^gamma
+            p.convertTo(p, CV_32F, 1.0 / 255);
+            cv::pow(p, gamma, p);
+            p.convertTo(p, CV_8U, 255.0);
+        }
+        cv::remap(p, f, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
         cv::Mat noise(cam, CV_8S);
         cv::randn(noise, 0, 2);
         cv::Mat g;
@@ -94,13 +101,16 @@ struct Fixture {
     std::unique_ptr<sl::Triangulator> tri;
     std::map<std::string, sl::FrameSequence> cache;
 
-    const sl::FrameSequence& frames(const std::string& codec, sl::CodecDir dir) {
-        const std::string key = codec + "/" + sl::toString(dir);
+    const sl::FrameSequence& frames(const std::string& codec, sl::CodecDir dir, double gamma = 1.0) {
+        const std::string key = codec + "/" + sl::toString(dir) + "/" + std::to_string(gamma);
         auto it = cache.find(key);
         if (it != cache.end()) return it->second;
         const std::string ex = exampleDir();
         sl::FrameSequence f;
-        if (dir == sl::CodecDir::Horizontal && codec == "PhaseShift2x3" &&
+        if (gamma != 1.0)
+            f = synthesize(*sl::CodecRegistry::instance().createEncoder(codec, {cal.screenResX, cal.screenResY, dir}),
+                           cal, gamma);
+        else if (dir == sl::CodecDir::Horizontal && codec == "PhaseShift2x3" &&
             std::filesystem::exists(ex + "/skull_2x3"))
             f = sl::readFrameSequence(ex + "/skull_2x3");
         else if (dir == sl::CodecDir::Horizontal && codec == "GrayCode" &&
@@ -121,12 +131,12 @@ Fixture& fixture() {
 }
 
 void run(benchmark::State& state, const std::string& codec, sl::CodecDir dir, bool triangulate,
-         int threads) {
+         int threads, double gamma = 1.0) {
     cv::setNumThreads(threads);
     Fixture& fx = fixture();
     auto dec = sl::CodecRegistry::instance().createDecoder(
         codec, {fx.cal.screenResX, fx.cal.screenResY, dir});
-    const sl::FrameSequence& frames = fx.frames(codec, dir);
+    const sl::FrameSequence& frames = fx.frames(codec, dir, gamma);
     sl::PointCloud cloud;
     for (auto _ : state) {
         sl::DecodedMaps maps = dec->decode(frames);
@@ -174,6 +184,15 @@ int main(int argc, char** argv) {
                     })->Unit(benchmark::kMillisecond)->UseRealTime();
                 }
         }
+    }
+    // The corrected paths of the codecs that measure an uncompensated projector gamma, at 2.2.
+    for (const char* name : {"PhaseShift2x3", "PhaseShiftN", "PhaseShiftNStep", "PhaseShiftModulated",
+                             "PhaseShiftMicro", "PhaseShiftDescatter"}) {
+        if (!sl::CodecRegistry::instance().find(name)) continue;
+        const std::string label = std::string("Gamma2.2/") + name + "/h/decode/threads:1";
+        benchmark::RegisterBenchmark(label.c_str(), [=](benchmark::State& s) {
+            run(s, name, sl::CodecDir::Horizontal, false, 1, 2.2);
+        })->Unit(benchmark::kMillisecond)->UseRealTime();
     }
     for (bool correct : {false, true})
         for (int threads : {1, cores}) {

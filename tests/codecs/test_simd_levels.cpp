@@ -169,14 +169,17 @@ TEST(SimdLevels, UnwrappingRowsFollowTheirRuleAtEveryLevel) {
 
 // Whole decoders: same frames, every level. Coordinates agree to 1e-3 projector px (FMA
 // contraction changes the last bits of the sums), masks on all but a few threshold-edge
-// pixels.
+// pixels. Also through a projector gamma of 2.2, which sends the codecs that measure it down
+// their corrected paths (γ tables, linearisation).
 TEST(SimdLevels, EveryCodecDecodesTheSameAtEveryLevel) {
     if (levels().size() < 2) GTEST_SKIP() << "this CPU runs the baseline build only";
     LevelGuard g;
     const SyntheticView view = planeView(320, 240);
-    Radiometry rad;
-    rad.noiseSigma = 1.5;
+    for (double gamma : {1.0, 2.2})
     for (const std::string& name : CodecRegistry::instance().names()) {
+        Radiometry rad;
+        rad.noiseSigma = 1.5;
+        rad.gamma = gamma;
         const CodecParams params{912, 570, CodecDir::Horizontal};
         if (!CodecRegistry::instance().find(name)->supports(CodecDir::Horizontal)) continue;
         auto enc = CodecRegistry::instance().createEncoder(name, params);
@@ -191,11 +194,12 @@ TEST(SimdLevels, EveryCodecDecodesTheSameAtEveryLevel) {
             cv::Mat both = ref.mask & got.mask, differ;
             cv::bitwise_xor(ref.mask, got.mask, differ);
             const double total = double(view.u.total());
-            EXPECT_LE(cv::countNonZero(differ) / total, 1e-3) << name << ", " << simd::levelName(level);
+            const std::string what = name + ", gamma " + std::to_string(gamma) + ", " + simd::levelName(level);
+            EXPECT_LE(cv::countNonZero(differ) / total, 1e-3) << what;
             cv::Mat d = cv::abs(ref.up - got.up);
             double worst = 0;
             cv::minMaxLoc(d, nullptr, &worst, nullptr, nullptr, both);
-            EXPECT_LT(worst, 1e-3) << name << ", " << simd::levelName(level) << ": up differs by " << worst << " px";
+            EXPECT_LT(worst, 1e-3) << what << ": up differs by " << worst << " px";
         }
     }
 }

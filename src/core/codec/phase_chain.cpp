@@ -41,9 +41,9 @@ AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& 
     // An uncompensated projector γ, measured by the chain's consistency, is undone on its 3-step
     // groups before they unwrap the next one (kernels::gammaFromChainConsistency). The sample
     // (every group's phase at about 3000 pixels on a regular grid that are unclipped and pass
-    // the amplitude threshold) is taken by the decode itself from its rows while they are in
-    // the cache, so a linear projector costs no extra pass over the frames; only a γ ≠ 1 decodes
-    // the sequence a second time, corrected.
+    // the amplitude threshold) is taken by the decode itself on its rows while they are in the
+    // cache, so a linear projector costs no extra pass over the frames; only a γ ≠ 1 decodes the
+    // sequence a second time, corrected.
     std::vector<bool> bent(G);
     std::vector<double> period(G);
     bool anyBent = false;
@@ -63,11 +63,8 @@ AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& 
             // Without the saturation test the record stays 0 and never masks.
             std::vector<uchar> maxAll(n, 0);
             std::vector<const uchar*> rows;
-            std::vector<float> rowSample;  // [group][sampled column] of a sampled row
-            const int cols = (n - step / 2 + step - 1) / step;
             for (int y = r0; y < r1; ++y) {
                 const bool sampleRow = !corr && measure && y % step == step / 2;
-                if (sampleRow) rowSample.resize(static_cast<size_t>(G) * cols);
                 uchar* mask = out.mask.ptr<uchar>(y);
                 std::fill(mask, mask + n, uchar(255));
                 if (opt.maskSaturated) std::fill(maxAll.begin(), maxAll.end(), uchar(0));
@@ -77,13 +74,13 @@ AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& 
                     for (int k = 0; k < grp.weights.size(); ++k)
                         rows[k] = frames[grp.firstFrame + k].ptr<uchar>(y);
                     uchar* mx = opt.maskSaturated ? maxAll.data() : nullptr;
-                    if (g < G - 1 && g != shadingGroup)  // a cue: its phase only picks the next period
+                    // A cue's phase only picks the next period: the cheaper atan2 is enough,
+                    // except where the γ table bends it (and would stretch its error).
+                    if (g < G - 1 && g != shadingGroup && !(corr && bent[g]))
                         kernels::cuePhaseGroupRow(rows.data(), grp.weights, n, phase, mx);
                     else
                         kernels::phaseGroupRow(rows.data(), grp.weights, n, phase,
                                                g == shadingGroup ? amp : nullptr, nullptr, mx);
-                    if (sampleRow)
-                        for (int j = 0; j < cols; ++j) rowSample[g * cols + j] = phase[step / 2 + j * step];
                     if (corr && bent[g]) corr->apply(phase, n);
                     const float p = static_cast<float>(grp.period);
                     const int maxK = static_cast<int>(std::ceil(axis.length / grp.period)) - 1;
@@ -101,12 +98,29 @@ AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& 
                     }
                 }
                 if (!sampleRow) continue;
+                // The sampled phases are recomputed here by one scalar rule, so that every
+                // instruction-set build measures the same γ (their kernels differ in the last
+                // bits, which can move the estimate by a hundredth).
                 kernels::ChainSample& slot = sampled[y / step];
                 slot.assign(G, {});
-                for (int j = 0; j < cols; ++j) {
-                    const int x = step / 2 + j * step;
-                    if (maxAll[x] >= 250 || !(amp[x] > std::max(opt.minAmplitude, 10.0f))) continue;
-                    for (int g = 0; g < G; ++g) slot[g].push_back(rowSample[g * cols + j]);
+                std::vector<float> ph(G);
+                for (int x = step / 2; x < n; x += step) {
+                    int hi = 0;
+                    float a = 0;
+                    for (int g = 0; g < G; ++g) {
+                        const kernels::StepWeights& w = groups[g].weights;
+                        float S = 0, C = 0;
+                        for (int k = 0; k < w.size(); ++k) {
+                            const uchar v = frames[groups[g].firstFrame + k].ptr<uchar>(y)[x];
+                            hi = std::max(hi, static_cast<int>(v));
+                            S += w.s[k] * v;
+                            C += w.c[k] * v;
+                        }
+                        ph[g] = kernels::atan2p(S, C);
+                        if (g == shadingGroup) a = w.ampScale * std::sqrt(S * S + C * C);
+                    }
+                    if (hi >= 250 || !(a > std::max(opt.minAmplitude, 10.0f))) continue;
+                    for (int g = 0; g < G; ++g) slot[g].push_back(ph[g]);
                 }
             }
         });

@@ -731,19 +731,26 @@ double gammaFromChainConsistency(const ChainSample& ph, const std::vector<double
     return clearlySmaller(r, linear) ? best / 100.0 : 1.0;
 }
 
-void GammaPhaseCorrection::apply(float* phase, int n) const {
-    if (lut_.empty()) return;
-    const float sc = kBins / kTwoPi;
+// The table lookup, branch-free so that it vectorises (gathers from the 8 kB table, which stays
+// in L1).
+SL_SIMD_INLINE void gammaLutRowBody(const float* __restrict lut, int bins, float* __restrict phase, int n) {
+    const float sc = static_cast<float>(bins) / kTwoPi;
     for (int i = 0; i < n; ++i) {
         const float f = phase[i] * sc;
         int b = static_cast<int>(f);
-        b = b < 0 ? 0 : (b >= kBins ? kBins - 1 : b);
-        const float w = f - b;
-        float a = lut_[b], c = lut_[b + 1];
-        if (c < a - kPi) c += kTwoPi;  // wrap between the two entries
-        float t = a + w * (c - a);
+        b = b < 0 ? 0 : (b >= bins ? bins - 1 : b);
+        const float w = f - static_cast<float>(b);
+        const float a = lut[b];
+        float c = lut[b + 1];
+        c = c < a - kPi ? c + kTwoPi : c;  // wrap between the two entries
+        const float t = a + w * (c - a);
         phase[i] = t >= kTwoPi ? t - kTwoPi : t;
     }
+}
+SL_SIMD_DISPATCH(void, gammaLutRow, (const float* lut, int bins, float* phase, int n), (lut, bins, phase, n))
+
+void GammaPhaseCorrection::apply(float* phase, int n) const {
+    if (!lut_.empty()) gammaLutRow(lut_.data(), kBins, phase, n);
 }
 
 

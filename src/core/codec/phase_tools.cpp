@@ -232,26 +232,48 @@ double estimateCueGamma(const cv::Mat* frames, int periods, float minShading) {
 
 namespace {
 
-// The unwrapping of decodePhaseCue3 with both phases corrected for the projector response
-// (γ ≠ 1 only; scalar, one row into the scratch rows phiF and phiC).
+// The unwrapping of decodePhaseCue3 after both phases were corrected for the projector
+// response (γ ≠ 1 only): phiF, phiC in [0, 2π), mag = 3B.
+SL_SIMD_INLINE void cue3FinishRowBody(const float* __restrict phiF, const float* __restrict phiC,
+                                      const float* __restrict mag, int n, float periods, float scale,
+                                      float minShading, float maxResidual, float* __restrict coord,
+                                      uchar* __restrict mask, uchar* __restrict shading) {
+    for (int x = 0; x < n; ++x)
+        cue3Finish(phiF[x], phiC[x], mag[x], periods, scale, minShading, maxResidual, coord[x], mask[x],
+                   shading[x]);
+}
+SL_SIMD_DISPATCH(void, cue3FinishRow,
+                 (const float* phiF, const float* phiC, const float* mag, int n, float periods, float scale,
+                  float minShading, float maxResidual, float* coord, uchar* mask, uchar* shading),
+                 (phiF, phiC, mag, n, periods, scale, minShading, maxResidual, coord, mask, shading))
+
+// Phase and 3B of a 3-step group.
+SL_SIMD_INLINE void phaseMag3RowBody(const uchar* __restrict f0, const uchar* __restrict f1,
+                                     const uchar* __restrict f2, int n, float* __restrict phase,
+                                     float* __restrict mag) {
+    for (int x = 0; x < n; ++x) {
+        const float i0 = f0[x], i1 = f1[x], i2 = f2[x];
+        const float a = 2.f * i0 - i1 - i2, b = kSqrt3 * (i1 - i2);
+        phase[x] = atan2p(b, a);
+        mag[x] = std::sqrt(a * a + b * b);
+    }
+}
+SL_SIMD_DISPATCH(void, phaseMag3Row,
+                 (const uchar* f0, const uchar* f1, const uchar* f2, int n, float* phase, float* mag),
+                 (f0, f1, f2, n, phase, mag))
+
+// decodePhaseCue3's row with both phases corrected for the projector response (γ ≠ 1 only;
+// scratch rows phiF, phiC, mag, cueMag).
 void phaseCue3RowGamma(const uchar* const* f, int n, const kernels::GammaPhaseCorrection& corr,
                        float periods, float scale, float minShading, float maxResidual,
-                       float* phiF, float* phiC, float* coord, uchar* mask, uchar* shading) {
-    for (int x = 0; x < n; ++x) {
-        const float i0 = f[0][x], i1 = f[1][x], i2 = f[2][x];
-        const float a = 2.f * i0 - i1 - i2, b = kSqrt3 * (i1 - i2);
-        phiF[x] = atan2p(b, a);
-        coord[x] = std::sqrt(a * a + b * b);  // 3B until the finish
-        const float j0 = f[3][x], j1 = f[4][x], j2 = f[5][x];
-        phiC[x] = atan2p(kSqrt3 * (j1 - j2), 2.f * j0 - j1 - j2);
-    }
+                       float* phiF, float* phiC, float* mag, float* cueMag, float* coord, uchar* mask,
+                       uchar* shading) {
+    phaseMag3Row(f[0], f[1], f[2], n, phiF, mag);
+    phaseMag3Row(f[3], f[4], f[5], n, phiC, cueMag);
     corr.apply(phiF, n);
     corr.apply(phiC, n);
-    for (int x = 0; x < n; ++x)
-        cue3Finish(phiF[x], phiC[x], coord[x], periods, scale, minShading, maxResidual, coord[x],
-                   mask[x], shading[x]);
+    cue3FinishRow(phiF, phiC, mag, n, periods, scale, minShading, maxResidual, coord, mask, shading);
 }
-
 }  // namespace
 
 void decodePhaseCue3(const FrameSequence& frames, int first, const PhaseCue3Params& p,
@@ -267,13 +289,13 @@ void decodePhaseCue3(const FrameSequence& frames, int first, const PhaseCue3Para
     const kernels::GammaPhaseCorrection& corr = kernels::GammaPhaseCorrection::shared(gamma);
     if (corr.active()) {
         kernels::forRows(s.height, [&](int y0, int y1) {
-            kernels::RowScratch rows(2, s.width);
+            kernels::RowScratch rows(4, s.width);
             for (int y = y0; y < y1; ++y) {
                 const uchar* r[6];
                 for (int k = 0; k < 6; ++k) r[k] = f[k].ptr<uchar>(y);
                 phaseCue3RowGamma(r, s.width, corr, periods, scale, p.minShading, p.maxCueResidual,
-                                  rows.row(0), rows.row(1), coord.ptr<float>(y), mask.ptr<uchar>(y),
-                                  shading->ptr<uchar>(y));
+                                  rows.row(0), rows.row(1), rows.row(2), rows.row(3), coord.ptr<float>(y),
+                                  mask.ptr<uchar>(y), shading->ptr<uchar>(y));
             }
         });
         return;
