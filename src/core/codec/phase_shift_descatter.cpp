@@ -1,8 +1,12 @@
 #include "core/codec/phase_shift_descatter.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <vector>
 
 #include "core/codec/avx2_math.h"
@@ -134,31 +138,53 @@ private:
     std::vector<float> phase_, resp_, inv_;
 };
 
-// For a linear projector the fine amplitude is half the cue's at every pixel (blur or scatter
-// may lower that ratio, but uniformly, not with the phase); a wrong response model makes it
-// vary with the phases. Spread = mean absolute deviation of the ratio from its median over a
-// sparse grid of about 4000 pixels (at least every 8th pixel of every 8th row).
-double spreadFor(const cv::Mat* frames, int first, double gamma) {
-    const GammaModel model(gamma);
+// Models per γ in tenths (the only values estimateGamma gives), built once and shared: a model's
+// tables take a third of a millisecond, as much as the rest of the estimate.
+const GammaModel& gammaModel(double gamma) {
+    static std::mutex mu;
+    static std::map<long, std::unique_ptr<const GammaModel>> cache;
+    const long key = std::lround(gamma * 10);
+    const std::lock_guard<std::mutex> lock(mu);
+    auto& m = cache[key];
+    if (!m) m = std::make_unique<const GammaModel>(key / 10.0);
+    return *m;
+}
+
+// The six samples of the unclipped pixels of a sparse grid of about 4000 pixels (at least every
+// 8th pixel of every 8th row), read once for all the trial γ.
+std::vector<std::array<float, 6>> sampleFrames(const cv::Mat* frames, int first) {
     const int rows = frames[0].rows, cols = frames[0].cols;
     const int step = std::max(8, static_cast<int>(std::sqrt(double(rows) * cols / 4000.0)));
-    std::vector<float> r;
-    r.reserve(static_cast<size_t>(rows / step + 1) * (cols / step + 1));
+    std::vector<std::array<float, 6>> out;
+    out.reserve(static_cast<size_t>(rows / step + 1) * (cols / step + 1));
     const uchar* I[6];
     for (int y = step / 4; y < rows; y += step) {
         for (int k = 0; k < 6; ++k) I[k] = frames[first + k].ptr<uchar>(y);
         for (int x = step / 8; x < cols; x += step) {
-            float v[6];
+            std::array<float, 6> v;
             uchar peak = 0;
             for (int k = 0; k < 6; ++k) v[k] = I[k][x], peak = std::max(peak, I[k][x]);
-            if (peak >= 255) continue;
-            if (!model.linear()) model.linearise(v);
-            const float S = kInvSqrt3 * (v[1] - v[2]), C = (2 * v[0] - v[1] - v[2]) / 3.0f;
-            const float Sc = kInvSqrt3 * (v[4] - v[5]), Cc = (2 * v[3] - v[4] - v[5]) / 3.0f;
-            const float Bc = std::sqrt(Sc * Sc + Cc * Cc);
-            if (3 * Bc < 50.0f) continue;
-            r.push_back(std::sqrt(S * S + C * C) / Bc);
+            if (peak < 255) out.push_back(v);
         }
+    }
+    return out;
+}
+
+// For a linear projector the fine amplitude is half the cue's at every pixel (blur or scatter
+// may lower that ratio, but uniformly, not with the phase); a wrong response model makes it
+// vary with the phases. Spread = mean absolute deviation of the ratio from its median over the
+// sample's well-lit pixels.
+double spreadFor(const std::vector<std::array<float, 6>>& sample, double gamma) {
+    const GammaModel& model = gammaModel(gamma);
+    std::vector<float> r;
+    r.reserve(sample.size());
+    for (std::array<float, 6> v : sample) {
+        if (!model.linear()) model.linearise(v.data());
+        const float S = kInvSqrt3 * (v[1] - v[2]), C = (2 * v[0] - v[1] - v[2]) / 3.0f;
+        const float Sc = kInvSqrt3 * (v[4] - v[5]), Cc = (2 * v[3] - v[4] - v[5]) / 3.0f;
+        const float Bc = std::sqrt(Sc * Sc + Cc * Cc);
+        if (3 * Bc < 50.0f) continue;
+        r.push_back(std::sqrt(S * S + C * C) / Bc);
     }
     if (r.size() < 50) return 1e9;
     std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
@@ -173,14 +199,15 @@ double spreadFor(const cv::Mat* frames, int first, double gamma) {
 // (the spread has one minimum, at the true γ) and nothing else is tried; otherwise a coarse
 // grid (steps of 0.3) and its best point's neighbours are evaluated.
 double estimateGamma(const cv::Mat* frames, int first) {
-    const double r1 = spreadFor(frames, first, 1.0);
-    const double r11 = spreadFor(frames, first, 1.1);
+    const std::vector<std::array<float, 6>> sample = sampleFrames(frames, first);
+    const double r1 = spreadFor(sample, 1.0);
+    const double r11 = spreadFor(sample, 1.1);
     if (!(r11 < r1)) return 1.0;
     double best = r11;
     int bestG = 11;
     auto tryG = [&](int g) {
         if (g < 11 || g > 30) return;
-        const double r = spreadFor(frames, first, g / 10.0);
+        const double r = spreadFor(sample, g / 10.0);
         if (r < best) best = r, bestG = g;
     };
     for (int g = 14; g <= 30; g += 3) tryG(g);
@@ -489,7 +516,7 @@ AxisMaps PhaseShiftDescatterDecoder::decodeAxis(const cv::Mat* frames, const Cod
     out.mask.create(size, CV_8U);
     out.shading.create(size, CV_8U);
     const float p = static_cast<float>(a.length) / E::kPeriods;
-    const GammaModel model(estimateGamma(frames, 0));
+    const GammaModel& model = gammaModel(estimateGamma(frames, 0));
     const int n = size.width;
     kernels::forRows(size.height, [&](int r0, int r1) {
         // Per stripe: 6 sample rows, peak, P, z, B, Bc, dm, margin (~80 KB, cache-resident).
@@ -525,7 +552,7 @@ DecodedMaps PhaseShiftDescatterDecoder::decode(const FrameSequence& frames) cons
                        float(a11),       float(a12),        float(a21),        float(a22),
                        float(a22 / det), float(-a12 / det), float(-a21 / det), float(a11 / det)};
     // One response model for the sequence, fitted on the horizontal block.
-    const GammaModel model(estimateGamma(&frames[0], 0));
+    const GammaModel& model = gammaModel(estimateGamma(&frames[0], 0));
     const int n = size.width;
     kernels::forRows(size.height, [&](int r0, int r1) {
         // Per stripe: 6 sample rows (reused per block), and per block peak, P, cue, B, Bc, dm.
