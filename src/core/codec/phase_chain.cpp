@@ -40,7 +40,7 @@ AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& 
     const float L = static_cast<float>(axis.length);
     // An uncompensated projector γ, measured by the chain's consistency, is undone on its 3-step
     // groups before they unwrap the next one (kernels::gammaFromChainConsistency). The sample
-    // (every group's phase at about 3000 pixels on a regular grid that are unclipped and pass
+    // (every group's phase at about 1500 pixels on a regular grid that are unclipped and pass
     // the amplitude threshold) is taken by the decode itself on its rows while they are in the
     // cache, so a linear projector costs no extra pass over the frames; only a γ ≠ 1 decodes the
     // sequence a second time, corrected.
@@ -53,7 +53,7 @@ AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& 
         period[g] = groups[g].period / axis.length;
     }
     const bool measure = opt.correctGamma && G >= 2 && anyBent;
-    const int step = std::max(2, static_cast<int>(std::sqrt(size.area() / 3000.0)));
+    const int step = std::max(2, static_cast<int>(std::sqrt(size.area() / 1500.0)));
     const int slots = (size.height + step - 1) / step;
     std::vector<kernels::ChainSample> sampled(measure ? slots : 0);  // per sampled row
     auto run = [&](const kernels::GammaPhaseCorrection* corr) {
@@ -103,15 +103,21 @@ AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& 
                 // bits, which can move the estimate by a hundredth).
                 kernels::ChainSample& slot = sampled[y / step];
                 slot.assign(G, {});
+                for (auto& v : slot) v.reserve(static_cast<size_t>(n / step + 1));
                 std::vector<float> ph(G);
+                std::vector<const uchar*> fr;  // the row of every frame of the chain, group by group
+                for (int g = 0; g < G; ++g)
+                    for (int k = 0; k < groups[g].weights.size(); ++k)
+                        fr.push_back(frames[groups[g].firstFrame + k].ptr<uchar>(y));
                 for (int x = step / 2; x < n; x += step) {
                     int hi = 0;
                     float a = 0;
+                    const uchar* const* f = fr.data();
                     for (int g = 0; g < G; ++g) {
                         const kernels::StepWeights& w = groups[g].weights;
                         float S = 0, C = 0;
                         for (int k = 0; k < w.size(); ++k) {
-                            const uchar v = frames[groups[g].firstFrame + k].ptr<uchar>(y)[x];
+                            const uchar v = (*f++)[x];
                             hi = std::max(hi, static_cast<int>(v));
                             S += w.s[k] * v;
                             C += w.c[k] * v;

@@ -648,31 +648,45 @@ const GammaPhaseCorrection& GammaPhaseCorrection::shared(double gamma) {
 namespace {
 
 // Per sample pixel: the summed |consistency residual| (radians) of the chain's levels after
-// correcting the bent groups for γ, and whether any level fails the test (≥ π/2).
+// correcting the bent groups for γ, and whether any level fails the test (≥ π/2). Single
+// precision, rounding by the 1.5·2²³ trick (the library's baseline build has no rounding
+// instruction): this runs twice on every decode.
 void chainResiduals(const ChainSample& ph, const std::vector<double>& period, const std::vector<bool>& bent,
                     double gamma, std::vector<float>& r, long* failing) {
     const size_t n = ph[0].size(), G = ph.size();
     const GammaPhaseCorrection& corr = GammaPhaseCorrection::shared(gamma);
-    std::vector<std::vector<float>> c(G);
+    std::vector<std::vector<float>> corrected(G);
+    std::vector<const float*> c(G);
+    std::vector<float> toCycles(G);
     for (size_t g = 0; g < G; ++g) {
-        c[g] = ph[g];
-        if (bent[g]) corr.apply(c[g].data(), static_cast<int>(n));
+        c[g] = ph[g].data();
+        if (bent[g] && corr.active()) {
+            corrected[g] = ph[g];
+            corr.apply(corrected[g].data(), static_cast<int>(n));
+            c[g] = corrected[g].data();
+        }
+        toCycles[g] = static_cast<float>(period[0] / period[g]);  // axis units of group 0 → cycles of g
     }
+    constexpr float kMagic = 12582912.0f;
+    const float inv2pi = 1.0f / kTwoPi;
     r.assign(n, 0.0f);
-    if (failing) *failing = 0;
+    long fails = 0;
     for (size_t i = 0; i < n; ++i) {
-        double coord = c[0][i] / (2 * CV_PI) * period[0];  // axis fractions
+        float coord = c[0][i] * inv2pi;  // in periods of group 0 (which spans the axis)
+        float sum = 0;
         bool fail = false;
         for (size_t g = 1; g < G; ++g) {
-            const double t = coord / period[g] - c[g][i] / (2 * CV_PI);
-            const double k = std::nearbyint(t);
-            const double res = std::fabs(t - k) * 2 * CV_PI;
-            r[i] += static_cast<float>(res);
-            fail |= res >= CV_PI / 2;
-            coord = (c[g][i] / (2 * CV_PI) + k) * period[g];
+            const float t = coord * toCycles[g] - c[g][i] * inv2pi;
+            const float k = (t + kMagic) - kMagic;
+            const float res = std::fabs(t - k) * kTwoPi;
+            sum += res;
+            fail |= res >= kPi / 2;
+            coord = (c[g][i] * inv2pi + k) / toCycles[g];
         }
-        if (failing) *failing += fail ? 1 : 0;
+        r[i] = sum;
+        fails += fail ? 1 : 0;
     }
+    if (failing) *failing = fails;
 }
 
 double meanOf(const std::vector<float>& v) {
