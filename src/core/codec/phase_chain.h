@@ -25,7 +25,7 @@ struct PhaseChainOptions {
     bool maskSaturated = true;   // mask pixels where any frame of the chain reads 255
     // Measure an uncompensated projector γ by the chain's consistency and undo its bend of the
     // 3-step groups' phases (kernels::gammaFromChainConsistency; chains of two or more groups
-    // with a 3-step group). A linear projector costs one probe on a ~3000-pixel sample.
+    // with a 3-step group). A linear projector costs one probe on a ~1500-pixel sample.
     bool correctGamma = true;
 };
 
