@@ -589,27 +589,6 @@ void threeStepThroughGamma(double theta, double gamma, double& phase, double& de
     phase = std::atan2(S, C);
     depth = M > 0 ? 2.0 * std::hypot(S, C) / M : 0.0;
 }
-static double meanDepth(double gamma) {
-    double sum = 0;
-    const int n = 96;
-    for (int i = 0; i < n; ++i) {
-        double ph, d;
-        threeStepThroughGamma(2 * CV_PI * (i + 0.5) / n, gamma, ph, d);
-        sum += d;
-    }
-    return sum / n;
-}
-double gammaFromThreeStepDepth(double depth) {
-    double lo = 0.3, hi = 4.0;
-    if (depth <= meanDepth(lo)) return lo;
-    if (depth >= meanDepth(hi)) return hi;
-    for (int it = 0; it < 40; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        (meanDepth(mid) < depth ? lo : hi) = mid;
-    }
-    return 0.5 * (lo + hi);
-}
-
 GammaPhaseCorrection::GammaPhaseCorrection(double gamma) {
     if (std::abs(gamma - 1.0) < 0.03) return;  // below the noise of the estimate
     // Forward map θ -> measured phase on a fine grid (monotone, error 2π-periodic and well

@@ -162,8 +162,6 @@ struct RowScratch {
 // ½ + ½cos(θ − φk) (shifts 0, 2π/3, 4π/3 in any order): the measured phase and modulation depth
 // (amplitude / mean) at true phase θ. For γ = 1 they are θ and 1.
 void threeStepThroughGamma(double theta, double gamma, double& phase, double& depth);
-// γ whose mean 3-step depth over uniformly spread phases is `depth` (clamped to [0.3, 4]).
-double gammaFromThreeStepDepth(double depth);
 // Inverts the 3-step phase error of such a response (up to ±0.28 rad at γ = 2.2): a table from
 // measured to true phase. A no-op when γ is within 0.03 of 1.
 class GammaPhaseCorrection {
