@@ -155,5 +155,40 @@ TEST(PhaseKernels, PhaseVectorFollowsTheSpec) {
     }
 }
 
+// The chain-consistency γ estimate on synthetic samples: a three-level chain (1, 6 and 32
+// periods, the two 3-step cues bent by v^γ, the 8-step fine phase not) over a uniformly spread
+// coordinate with 0.01 rad of phase noise. It must find γ to 0.02, return exactly 1 for a
+// linear projector, and refuse samples that cannot show a bend (all pixels at one coordinate,
+// or too few pixels) instead of fitting one.
+TEST(PhaseKernels, ChainConsistencyMeasuresProjectorGamma) {
+    const std::vector<double> period{1.0, 1.0 / 6, 1.0 / 32};
+    const std::vector<bool> bent{true, true, false};
+    auto sample = [&](double gamma, int n, bool constant) {
+        ChainSample s(3);
+        unsigned state = 12345;
+        auto noise = [&] {  // uniform in ±0.017 rad: σ ≈ 0.01 rad
+            state = state * 1664525u + 1013904223u;
+            return 0.035 * (double(state >> 8) / double(1u << 24) - 0.5);
+        };
+        for (int i = 0; i < n; ++i) {
+            const double u = constant ? 0.3137 : (i + 0.5) / n;  // axis fraction
+            for (int g = 0; g < 3; ++g) {
+                double theta = 2 * CV_PI * std::fmod(u / period[g], 1.0), measured = theta, depth;
+                if (bent[g]) threeStepThroughGamma(theta, gamma, measured, depth);
+                measured = std::fmod(measured + noise() + 4 * CV_PI, 2 * CV_PI);
+                s[g].push_back(static_cast<float>(measured));
+            }
+        }
+        return s;
+    };
+    EXPECT_EQ(gammaFromChainConsistency(sample(1.0, 3000, false), period, bent), 1.0);
+    for (double gamma : {1.3, 1.8, 2.2, 2.7})
+        EXPECT_NEAR(gammaFromChainConsistency(sample(gamma, 3000, false), period, bent), gamma, 0.02)
+            << "gamma " << gamma;
+    // A bend of 2.2 that no sample can show: constant frames, and a sample of 150 pixels.
+    EXPECT_EQ(gammaFromChainConsistency(sample(2.2, 3000, true), period, bent), 1.0);
+    EXPECT_EQ(gammaFromChainConsistency(sample(2.2, 150, false), period, bent), 1.0);
+}
+
 }  // namespace
 }  // namespace sl::kernels
