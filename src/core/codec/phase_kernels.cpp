@@ -6,13 +6,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
-#include <memory>
-#include <mutex>
 
 #include <opencv2/core/utility.hpp>
 
 #include "core/error.h"
+#include "core/util/shared_cache.h"
 #include "core/util/simd_dispatch.h"
 
 
@@ -615,13 +613,8 @@ GammaPhaseCorrection::GammaPhaseCorrection(double gamma) {
 }
 
 const GammaPhaseCorrection& GammaPhaseCorrection::shared(double gamma) {
-    static std::mutex mu;
-    static std::map<long, std::unique_ptr<const GammaPhaseCorrection>> cache;
     const long key = std::lround(gamma * 100);
-    const std::lock_guard<std::mutex> lock(mu);
-    auto& c = cache[key];
-    if (!c) c = std::make_unique<const GammaPhaseCorrection>(key / 100.0);
-    return *c;
+    return sharedByKey<GammaPhaseCorrection>(key, [&] { return GammaPhaseCorrection(key / 100.0); });
 }
 
 namespace {

@@ -4,13 +4,11 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <map>
-#include <memory>
-#include <mutex>
 #include <vector>
 
 #include "core/codec/avx2_math.h"
 #include "core/codec/phase_chain.h"
+#include "core/util/shared_cache.h"
 #include "core/util/simd_dispatch.h"
 
 namespace sl {
@@ -141,13 +139,8 @@ private:
 // Models per γ in tenths (the only values estimateGamma gives), built once and shared: a model's
 // tables take a third of a millisecond, as much as the rest of the estimate.
 const GammaModel& gammaModel(double gamma) {
-    static std::mutex mu;
-    static std::map<long, std::unique_ptr<const GammaModel>> cache;
     const long key = std::lround(gamma * 10);
-    const std::lock_guard<std::mutex> lock(mu);
-    auto& m = cache[key];
-    if (!m) m = std::make_unique<const GammaModel>(key / 10.0);
-    return *m;
+    return sharedByKey<GammaModel>(key, [&] { return GammaModel(key / 10.0); });
 }
 
 // The six samples of the unclipped pixels of a sparse grid of about 4000 pixels (at least every

@@ -4,9 +4,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <map>
-#include <memory>
-#include <mutex>
 #include <vector>
 
 #if defined(__x86_64__)
@@ -15,6 +12,7 @@
 
 #include "core/codec/phase_kernels.h"
 #include "core/error.h"
+#include "core/util/shared_cache.h"
 #include "core/util/simd_dispatch.h"
 
 namespace sl {
@@ -674,20 +672,11 @@ SampleStats sampleSequence(const cv::Mat* frames, const MicroTables& tab, float 
 // Candidate tables per axis length and power-law models per γ (in tenths), built once and
 // shared by all decoders (they depend on nothing else).
 const MicroTables& tablesFor(int length) {
-    static std::mutex mu;
-    static std::map<int, std::unique_ptr<const MicroTables>> cache;
-    const std::lock_guard<std::mutex> lock(mu);
-    auto& t = cache[length];
-    if (!t) t = std::make_unique<const MicroTables>(makeTables(length));
-    return *t;
+    return sharedByKey<MicroTables>(length, [&] { return makeTables(length); });
 }
 const GammaModel& gammaModel(double gamma) {
-    static std::mutex mu;
-    static std::map<long, std::unique_ptr<const GammaModel>> cache;
-    const std::lock_guard<std::mutex> lock(mu);
-    auto& g = cache[std::lround(gamma * 10)];
-    if (!g) g = std::make_unique<const GammaModel>(std::lround(gamma * 10) / 10.0);
-    return *g;
+    const long key = std::lround(gamma * 10);
+    return sharedByKey<GammaModel>(key, [&] { return GammaModel(key / 10.0); });
 }
 
 // Mean capped match residual of the sampled pixels for a trial γ.
