@@ -25,6 +25,40 @@ bool isThreeStep(const kernels::StepWeights& w) {
     return false;
 }
 
+// The γ sample of row y: every group's phase at every step-th pixel that is unclipped and whose
+// shading group's amplitude passes the mask threshold. Recomputed by one scalar rule rather
+// than copied from the row kernels, so that every instruction-set build measures the same γ
+// (their last bits can move the estimate by a hundredth).
+void sampleChainRow(const cv::Mat* frames, const std::vector<PhaseGroup>& groups, int shadingGroup,
+                    float minAmplitude, int y, int step, int n, kernels::ChainSample& slot) {
+    const int G = static_cast<int>(groups.size());
+    slot.assign(G, {});
+    for (auto& v : slot) v.reserve(static_cast<size_t>(n / step + 1));
+    std::vector<const uchar*> rows;  // the row of every frame of the chain, group by group
+    for (const PhaseGroup& grp : groups)
+        for (int k = 0; k < grp.weights.size(); ++k) rows.push_back(frames[grp.firstFrame + k].ptr<uchar>(y));
+    std::vector<float> ph(G);
+    for (int x = step / 2; x < n; x += step) {
+        int hi = 0;
+        float amp = 0;
+        const uchar* const* f = rows.data();
+        for (int g = 0; g < G; ++g) {
+            const kernels::StepWeights& w = groups[g].weights;
+            float S = 0, C = 0;
+            for (int k = 0; k < w.size(); ++k) {
+                const uchar v = (*f++)[x];
+                hi = std::max(hi, static_cast<int>(v));
+                S += w.s[k] * v;
+                C += w.c[k] * v;
+            }
+            ph[g] = kernels::atan2p(S, C);
+            if (g == shadingGroup) amp = w.ampScale * std::sqrt(S * S + C * C);
+        }
+        if (hi >= 250 || !(amp > std::max(minAmplitude, 10.0f))) continue;
+        for (int g = 0; g < G; ++g) slot[g].push_back(ph[g]);
+    }
+}
+
 }  // namespace
 
 AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& groups,
@@ -97,37 +131,8 @@ AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& 
                         std::swap(coord, tmp);
                     }
                 }
-                if (!sampleRow) continue;
-                // The sampled phases are recomputed here by one scalar rule, so that every
-                // instruction-set build measures the same γ (their kernels differ in the last
-                // bits, which can move the estimate by a hundredth).
-                kernels::ChainSample& slot = sampled[y / step];
-                slot.assign(G, {});
-                for (auto& v : slot) v.reserve(static_cast<size_t>(n / step + 1));
-                std::vector<float> ph(G);
-                std::vector<const uchar*> fr;  // the row of every frame of the chain, group by group
-                for (int g = 0; g < G; ++g)
-                    for (int k = 0; k < groups[g].weights.size(); ++k)
-                        fr.push_back(frames[groups[g].firstFrame + k].ptr<uchar>(y));
-                for (int x = step / 2; x < n; x += step) {
-                    int hi = 0;
-                    float a = 0;
-                    const uchar* const* f = fr.data();
-                    for (int g = 0; g < G; ++g) {
-                        const kernels::StepWeights& w = groups[g].weights;
-                        float S = 0, C = 0;
-                        for (int k = 0; k < w.size(); ++k) {
-                            const uchar v = (*f++)[x];
-                            hi = std::max(hi, static_cast<int>(v));
-                            S += w.s[k] * v;
-                            C += w.c[k] * v;
-                        }
-                        ph[g] = kernels::atan2p(S, C);
-                        if (g == shadingGroup) a = w.ampScale * std::sqrt(S * S + C * C);
-                    }
-                    if (hi >= 250 || !(a > std::max(opt.minAmplitude, 10.0f))) continue;
-                    for (int g = 0; g < G; ++g) slot[g].push_back(ph[g]);
-                }
+                if (sampleRow)
+                    sampleChainRow(frames, groups, shadingGroup, opt.minAmplitude, y, step, n, sampled[y / step]);
             }
         });
     };
