@@ -172,8 +172,8 @@ TEST(RealGeometry, EveryCodecFollowsTheSkullCapture) {
 // share beyond a quarter period, median): PhaseShift2x3 0.978 / 0 / 0.31 px (0.28 / 0.43 / 5.3 px
 // before it measured gamma); PhaseShiftN 0.998 / 0 / 0.08 (0.67 kept before); PhaseShiftNStep
 // 0.929 / 0.0010 / 0.10 (0.78 / 0.0015); PhaseShiftModulated 0.889 / 0.0006 / 0.23 (0.82 /
-// 0.0008 / 0.41, its depth-based estimate found 2.02); PhaseShiftMicro 0.935 / 0.0001 / 0.24
-// (0.998 / 0.0034 / 0.25 before its linearised path had a margin test);
+// 0.0008 / 0.41, its depth-based estimate found 2.02); PhaseShiftMicro 0.989 / 0 / 0.25
+// (0.998 / 0.0034 / 0.25 when it decided on the linearised match alone);
 // PhaseShiftDescatter 0.638 / 0.021 / 0.81; the Gray-code hybrids and Heterodyne as at gamma 1.
 // The remaining period errors are in the dimmest, most crushed pixels.
 TEST(RealGeometry, MultiPeriodCodecsThroughProjectorGamma) {
@@ -186,7 +186,7 @@ TEST(RealGeometry, MultiPeriodCodecsThroughProjectorGamma) {
                            {"PhaseShiftN", {W / 32.0, 0.97, 0.001, ph * W / 32.0}},
                            {"PhaseShiftNStep", {W / 24.0, 0.90, 0.003, ph * W / 24.0}},
                            {"PhaseShiftModulated", {W / 24.0, 0.85, 0.002, 0.4}},
-                           {"PhaseShiftMicro", {70.0, 0.90, 0.001, 0.4}},
+                           {"PhaseShiftMicro", {70.0, 0.95, 0.001, 0.4}},
                            {"PhaseShiftDescatter", {W / 16.0, 0.55, 0.03, 1.2}},
                            {"GrayCodePhaseShift", {W / 32.0, 0.95, 0.001, ph * W / 32.0}},
                            {"PhaseShiftHeterodyne", {W / 70.0, 0.95, 0.001, ph * W / 70.0}},

@@ -74,16 +74,7 @@ TEST_P(Robustness, ProjectorGammaCausesNoGrossErrors) {
     const Outcome o = run(name, planeView(), rad);
     std::printf("[ robustness ] %s gamma 2.2: rms %.3f px, max %.3f px, valid %.1f %%, gross %ld\n",
                 name.c_str(), o.err.rms, o.err.maxAbs, 100 * o.err.completeness(), o.err.bad);
-    if (name == "PhaseShiftMicro") {
-        // Known limit: through its fitted γ Micro linearises the nine single frames, and with
-        // 1 DN of noise the crushed dark samples still pick a neighbouring period for 86 of the
-        // 307 200 pixels (0.03 %, around u = 300; 385 before its linearised path had a margin
-        // test; none without noise). Weighting the residuals by the linearisation's slope or
-        // rescoring the two leading candidates at the exact phase did not remove them.
-        EXPECT_LE(o.err.bad, 0.0005 * o.err.total) << name;
-    } else {
-        EXPECT_EQ(o.err.bad, 0) << name;
-    }
+    EXPECT_EQ(o.err.bad, 0) << name;
     if (name == "FastRatio") {
         // Three frames cannot identify a non-linear response, only detect it (negative implied
         // dark level, fast_ratio.h): the whole view is masked (0 % valid at gamma 2.2).
@@ -93,8 +84,9 @@ TEST_P(Robustness, ProjectorGammaCausesNoGrossErrors) {
         // by the consistency of their phase chain and undo the 3-step bend
         // (kernels::gammaFromChainConsistency): 100 % valid, 0.02–0.08 px rms (PhaseShiftN kept
         // 81 % and NStep 87 % before, masking the cue's period errors). PhaseShiftMicro fits
-        // gamma by its match residual and linearises (phase_shift_micro.cpp): 99.7 % valid,
-        // 1.3 px rms (the 86 period errors above; 0.04 px without noise). PhaseShiftDescatter
+        // gamma by its match residual, linearises, and scores its three leading candidates again
+        // in grey levels (phase_shift_micro.cpp): 100 % valid, 0.14 px rms (86 period errors when
+        // it decided on the linearised match alone, 385 before that had a margin test). PhaseShiftDescatter
         // fits gamma by the constancy of its fine/cue amplitude ratio and linearises
         // (phase_shift_descatter.cpp): 76.2 % valid (82 % at gamma 1 without noise, its
         // single-axis ambiguity mask), 0.71 px rms. The others are insensitive or one-period (no

@@ -94,17 +94,11 @@ constexpr float kInvSqrt3 = 0.57735026918962576f;
 // candidate beats the true one by RSS_2 − RSS_1 > τ·σ² only with probability ≤ Φ(−√τ); τ = 25
 // is a 5σ test (~3·10⁻⁷ per pixel).
 constexpr float kMarginSigma2 = 25.0f;
-// The same test through a fitted γ, against the cruder noise estimate κ/G² of gammaNoise (one
-// median over the sample; the linearisation's slope varies with the phase): a 3σ test. Through
-// the skull capture's geometry at γ = 2.2 it keeps 93.5 % of the pixels and leaves 0.01 % of
-// them a period off (0.34 % without the test; τ = 25 kept 64.5 %); at γ = 2.8, 61.5 % and
-// 0.04 % (2.4 % without).
-constexpr float kGammaMarginSigma2 = 9.0f;
 
 // Best and runner-up candidate of one pixel: returns the best index, D1 and D2 (sums over the
 // nine pitches). KP is the padded candidate count (compile-time, so the loops vectorise).
 template <int KP>
-inline int bestTwo(const float* v, const float* T, const float* H, float& d1, float& d2) {
+inline int bestTwo(const float* v, const float* T, const float* H, float& d1, float& d2, int* others = nullptr) {
     float sc[KP];
     for (int k = 0; k < KP; ++k) sc[k] = -H[k];
     for (int i = 0; i < 9; ++i) {
@@ -119,6 +113,15 @@ inline int bestTwo(const float* v, const float* T, const float* H, float& d1, fl
         if (x > m1) m2 = m1, m1 = x, best = k;
         else if (x > m2) m2 = x;
     }
+    if (others) {  // the second and third best indices
+        int i2 = -1, i3 = -1;
+        for (int k = 0; k < KP; ++k) {
+            if (k == best) continue;
+            if (i2 < 0 || sc[k] > sc[i2]) i3 = i2, i2 = k;
+            else if (i3 < 0 || sc[k] > sc[i3]) i3 = k;
+        }
+        others[0] = i2, others[1] = i3;
+    }
     float vv = 0;
     for (int i = 0; i < 9; ++i) vv += v[i] * v[i];
     d1 = vv - 2.0f * m1;
@@ -126,11 +129,11 @@ inline int bestTwo(const float* v, const float* T, const float* H, float& d1, fl
     return best;
 }
 inline int bestTwoAny(const MicroTables& tab, const float* v, const float* T, const float* H,
-                      float& d1, float& d2) {
-    return tab.Kpad == 32   ? bestTwo<32>(v, T, H, d1, d2)
-           : tab.Kpad == 24 ? bestTwo<24>(v, T, H, d1, d2)
-           : tab.Kpad == 16 ? bestTwo<16>(v, T, H, d1, d2)
-                            : bestTwo<8>(v, T, H, d1, d2);
+                      float& d1, float& d2, int* others = nullptr) {
+    return tab.Kpad == 32   ? bestTwo<32>(v, T, H, d1, d2, others)
+           : tab.Kpad == 24 ? bestTwo<24>(v, T, H, d1, d2, others)
+           : tab.Kpad == 16 ? bestTwo<16>(v, T, H, d1, d2, others)
+                            : bestTwo<8>(v, T, H, d1, d2, others);
 }
 
 // Power law v^γ and its inverse as tables (linear interpolation over [0, 1]).
@@ -151,6 +154,12 @@ struct PowTable {
 // offset A0 and gain G are fitted to the three shifted frames through v^γ, and each single
 // frame is linearised, cos = 2·((I − A0)/G)^(1/γ) − 1, before the same candidate search.
 // Returns false where the pixel cannot be evaluated.
+// gammaPixel's fit of offset and gain through v^γ, and the linearised match's second and third
+// candidates.
+struct GammaFit {
+    float A0 = 0, G = 1;
+    int others[2] = {0, 0};  // the linearised match's second and third candidates
+};
 struct GammaModel {
     double gamma;
     kernels::GammaPhaseCorrection corr;
@@ -159,7 +168,7 @@ struct GammaModel {
 };
 bool gammaPixel(const uchar* const* I, int x, float measured, const GammaModel& gm,
                 const MicroTables& tab, float binScale, float& theta, int& best, float& d1,
-                float& d2, float* gain = nullptr) {
+                float& d2, GammaFit* fit = nullptr) {
     theta = measured;
     gm.corr.apply(&theta, 1);
     // Model values of the three shifted frames (phase shifts +2πk/3, see the encoder).
@@ -174,7 +183,7 @@ bool gammaPixel(const uchar* const* I, int x, float measured, const GammaModel& 
     if (!(sxx > 1e-6f)) return false;
     const float G = sxy / sxx, A0 = mi - G * ms;
     if (!(G > 10)) return false;
-    if (gain) *gain = G;
+    if (fit) fit->A0 = A0, fit->G = G;
     float v[9];
     const float invG = 1.0f / G;
     for (int i = 0; i < 9; ++i) {
@@ -185,7 +194,7 @@ bool gammaPixel(const uchar* const* I, int x, float measured, const GammaModel& 
     bin = bin < 0 ? 0 : (bin >= kBins ? kBins - 1 : bin);
     const float* T = tab.T.data() + static_cast<size_t>(bin) * 9 * tab.Kpad;
     const float* H = tab.half.data() + static_cast<size_t>(bin) * tab.Kpad;
-    best = bestTwoAny(tab, v, T, H, d1, d2);
+    best = bestTwoAny(tab, v, T, H, d1, d2, fit ? fit->others : nullptr);
     return true;
 }
 
@@ -321,6 +330,25 @@ inline __attribute__((always_inline)) void sinCos2Pi(float t, float& sn, float& 
     sb ^= flip, cb ^= flip;
     std::memcpy(&sn, &sb, 4);
     std::memcpy(&cs, &cb, 4);
+}
+
+// Residual sum of squares (DN²) of the nine single frames for candidate j through the forward
+// model I = A0 + G·(½ ± ½cos(2πx/p_i))^γ at the candidate's exact column x. The linearised
+// match weighs every frame alike, but near the dark floor of v^γ one grey level of noise moves
+// the linearised value by a third of the cosine's range; in grey levels the noise is the same
+// for every frame, so this is the likelihood that decides between the two leading candidates.
+inline float forwardRss(const uchar* const* I, int x, float theta, int j, const GammaFit& fit,
+                        const GammaModel& gm) {
+    const double* P = PhaseShiftMicroEncoder::kPitches;
+    const float col = (theta / kernels::kTwoPi + static_cast<float>(j - 1)) * static_cast<float>(P[0]);
+    float rss = 0;
+    for (int i = 0; i < 9; ++i) {
+        float sn, cs;
+        sinCos2Pi(col / static_cast<float>(P[i + 1]) + 4.0f, sn, cs);  // + whole turns: t ≥ 0
+        const float e = I[3 + i][x] - (fit.A0 + fit.G * gm.fwd(0.5f + 0.5f * kSign[i] * cs));
+        rss += e * e;
+    }
+    return rss;
 }
 
 // The Gauss–Newton step on one row: u in/out; fail = 1 where the step failed. The three
@@ -699,10 +727,8 @@ double gammaResidual(const cv::Mat* frames, const std::vector<cv::Point>& pixels
     return count > 50 ? sum / count : 1e9;
 }
 
-// Noise of a sequence seen through a fitted γ, in the linearised units of gammaPixel's D1 and
-// D2: a frame's noise σ (DN) becomes about σ/G there (G: the pixel's fitted gain, the
-// linearisation's slope varies around 1/G with the phase), so κ = median over the sampled
-// pixels of G²·D1/9, divided by the median of χ²₉/9 (0.934), gives one frame's variance κ/G².
+// One frame's noise variance κ (DN²) of a sequence seen through a fitted γ: the median over the
+// sampled pixels of the best candidate's forwardRss/9, divided by the median of χ²₉/9 (0.934).
 float gammaNoise(const cv::Mat* frames, const std::vector<cv::Point>& pixels, const GammaModel& gm,
                  const MicroTables& tab, float binScale) {
     std::vector<float> s;
@@ -712,10 +738,11 @@ float gammaNoise(const cv::Mat* frames, const std::vector<cv::Point>& pixels, co
         for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(p.y);
         const float i0 = I[0][p.x], i1 = I[1][p.x], i2 = I[2][p.x];
         const float C = (2.0f / 3.0f) * (i0 - 0.5f * (i1 + i2)), S = kInvSqrt3 * (i2 - i1);
-        float theta, d1, d2, G;
+        float theta, d1, d2;
         int best;
-        if (gammaPixel(I, p.x, kernels::atan2p(S, C), gm, tab, binScale, theta, best, d1, d2, &G))
-            s.push_back(G * G * d1 / 9.0f);
+        GammaFit fit;
+        if (gammaPixel(I, p.x, kernels::atan2p(S, C), gm, tab, binScale, theta, best, d1, d2, &fit))
+            s.push_back(forwardRss(I, p.x, theta, best, fit, gm) / 9.0f);
     }
     if (s.size() < 50) return 0.0f;
     std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
@@ -776,14 +803,31 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
                 // Non-linear projector: per-pixel linearisation through the fitted γ (no
                 // refinement: the twelve-frame model above is linear in the pattern).
                 for (int x = 0; x < len; ++x) {
-                    float theta = 0, d1 = 1e9f, d2 = 1e9f, G = 1;
+                    float theta = 0, d1 = 1e9f, d2 = 1e9f;
                     int best = 0;
+                    GammaFit fit;
                     const bool ok = s.r.valid[x] &&
-                                    gammaPixel(I, x, s.r.theta[x], gm, tab, binScale, theta, best, d1, d2, &G);
+                                    gammaPixel(I, x, s.r.theta[x], gm, tab, binScale, theta, best, d1, d2, &fit);
+                    // The three leading candidates of the linearised match are scored again in
+                    // grey levels (forwardRss); the best must beat the others by the linear
+                    // decoder's likelihood margin, τ·κ.
+                    float margin = 0;
+                    if (ok) {
+                        const int cand[3] = {best, fit.others[0], fit.others[1]};
+                        float r[3];
+                        for (int c = 0; c < 3; ++c)
+                            r[c] = cand[c] >= 0 && cand[c] < tab.K ? forwardRss(I, x, theta, cand[c], fit, gm) : 1e30f;
+                        int b = 0;
+                        for (int c = 1; c < 3; ++c)
+                            if (r[c] < r[b]) b = c;
+                        float next = 1e30f;
+                        for (int c = 0; c < 3; ++c)
+                            if (c != b) next = std::min(next, r[c]);
+                        best = cand[b];
+                        margin = next - r[b];
+                    }
                     const float coord = (theta / kernels::kTwoPi + best - 1) * p0;
-                    // The likelihood margin of the linear decoder, in linearised units.
-                    const float var = kappa / (G * G);
-                    const bool good = ok && d1 < 0.9f && d2 - d1 > kGammaMarginSigma2 * var &&
+                    const bool good = ok && d1 < 0.9f && margin > kMarginSigma2 * kappa &&
                                       coord < a.length - 0.5f && coord >= -0.5f;
                     u[x] = good ? coord : 0.0f;
                     m[x] = good ? 255 : 0;
