@@ -10,6 +10,7 @@
 
 #include "core/calibration/calibration_data.h"
 #include "core/codec/codec.h"
+#include "core/codec/phase_tools.h"
 #include "core/io/frame_sequence_io.h"
 #include "core/triangulation/triangulator.h"
 #include "support/test_support.h"
@@ -192,6 +193,23 @@ TEST(RealGeometry, MultiPeriodCodecsThroughProjectorGamma) {
                            {"PhaseShiftHeterodyne", {W / 70.0, 0.95, 0.001, ph * W / 70.0}},
                            {"GrayCodeInverse", {1.0, 0.95, 0.001, 0.5}},
                        });
+}
+
+// The example rig's projector is linear (the skull's PhaseShift2x3 and Gray-code clouds agree),
+// so the projector-gamma estimate must leave its real captures alone: the skull and the six
+// calibration sequences (both blocks), whose consistency residuals have their minimum at
+// γ = 0.98–1.00. A false γ here would bend every real decode.
+TEST(RealGeometry, RealCapturesOfALinearProjectorAreNotCorrected) {
+    SL_REQUIRE_EXAMPLE_DATA();
+    const FrameSequence skull = readFrameSequence(examplePath("skull_2x3"));
+    EXPECT_EQ(pstools::estimateCueGamma(skull.data(), 16, 55.f), 1.0) << "skull_2x3";
+    for (int i = 1; i <= 6; ++i) {
+        const std::string name = "calibration/calseq" + std::to_string(i);
+        const FrameSequence cal = readFrameSequence(examplePath(name));
+        ASSERT_EQ(cal.size(), 12u) << name;
+        EXPECT_EQ(pstools::estimateCueGamma(cal.data(), 16, 10.f), 1.0) << name << ", columns";
+        EXPECT_EQ(pstools::estimateCueGamma(cal.data() + 6, 16, 10.f), 1.0) << name << ", rows";
+    }
 }
 
 }  // namespace
