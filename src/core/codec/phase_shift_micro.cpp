@@ -332,23 +332,42 @@ inline __attribute__((always_inline)) void sinCos2Pi(float t, float& sn, float& 
     std::memcpy(&cs, &cb, 4);
 }
 
-// Residual sum of squares (DN²) of the nine single frames for candidate j through the forward
-// model I = A0 + G·(½ ± ½cos(2πx/p_i))^γ at the candidate's exact column x. The linearised
-// match weighs every frame alike, but near the dark floor of v^γ one grey level of noise moves
-// the linearised value by a third of the cosine's range; in grey levels the noise is the same
-// for every frame, so this is the likelihood that decides between the two leading candidates.
-inline float forwardRss(const uchar* const* I, int x, float theta, int j, const GammaFit& fit,
-                        const GammaModel& gm) {
+// Residual sums of squares (DN²) of the nine single frames for candidates cand[0 … count−1]
+// through the forward model I = A0 + G·(½ ± ½cos(2πx/p_i))^γ at each candidate's exact column
+// x. The linearised match weighs every frame alike, but near the dark floor of v^γ one grey
+// level of noise moves a linearised value by a third of the cosine's range; in grey levels the
+// noise is the same for every frame, so this is the likelihood that decides between the leading
+// candidates. cand[0] must be valid, the others may be −1 (rss 1e30). One sine and cosine per
+// frame; the other candidates' come by rotation, since they lie whole periods p0 apart.
+inline void forwardRssOf(const uchar* const* I, int x, float theta, const int* cand, int count,
+                         const GammaFit& fit, const GammaModel& gm, float* rss) {
+    constexpr int kMaxShift = 40;  // candidates differ by fewer than 32 periods
+    // (cos, sin) of 2π·Δ·p0/p_i for Δ = −kMaxShift … kMaxShift.
+    static const std::vector<float> rot = [] {
+        const double* P = PhaseShiftMicroEncoder::kPitches;
+        std::vector<float> r(static_cast<size_t>(2 * kMaxShift + 1) * 9 * 2);
+        for (int d = -kMaxShift; d <= kMaxShift; ++d)
+            for (int i = 0; i < 9; ++i) {
+                const double a = 2 * CV_PI * d * P[0] / P[i + 1];
+                r[((d + kMaxShift) * 9 + i) * 2] = static_cast<float>(std::cos(a));
+                r[((d + kMaxShift) * 9 + i) * 2 + 1] = static_cast<float>(std::sin(a));
+            }
+        return r;
+    }();
     const double* P = PhaseShiftMicroEncoder::kPitches;
-    const float col = (theta / kernels::kTwoPi + static_cast<float>(j - 1)) * static_cast<float>(P[0]);
-    float rss = 0;
+    const float col = (theta / kernels::kTwoPi + static_cast<float>(cand[0] - 1)) * static_cast<float>(P[0]);
+    for (int c = 0; c < count; ++c) rss[c] = cand[c] >= 0 ? 0.0f : 1e30f;
     for (int i = 0; i < 9; ++i) {
         float sn, cs;
         sinCos2Pi(col / static_cast<float>(P[i + 1]) + 4.0f, sn, cs);  // + whole turns: t ≥ 0
-        const float e = I[3 + i][x] - (fit.A0 + fit.G * gm.fwd(0.5f + 0.5f * kSign[i] * cs));
-        rss += e * e;
+        for (int c = 0; c < count; ++c) {
+            if (cand[c] < 0) continue;
+            const float* r = rot.data() + ((cand[c] - cand[0] + kMaxShift) * 9 + i) * 2;
+            const float t = cs * r[0] - sn * r[1];
+            const float e = I[3 + i][x] - (fit.A0 + fit.G * gm.fwd(0.5f + 0.5f * kSign[i] * t));
+            rss[c] += e * e;
+        }
     }
-    return rss;
 }
 
 // The Gauss–Newton step on one row: u in/out; fail = 1 where the step failed. The three
@@ -728,7 +747,8 @@ double gammaResidual(const cv::Mat* frames, const std::vector<cv::Point>& pixels
 }
 
 // One frame's noise variance κ (DN²) of a sequence seen through a fitted γ: the median over the
-// sampled pixels of the best candidate's forwardRss/9, divided by the median of χ²₉/9 (0.934).
+// sampled pixels of the best candidate's forward residual over nine (forwardRssOf), divided by
+// the median of χ²₉/9 (0.934).
 float gammaNoise(const cv::Mat* frames, const std::vector<cv::Point>& pixels, const GammaModel& gm,
                  const MicroTables& tab, float binScale) {
     std::vector<float> s;
@@ -742,7 +762,11 @@ float gammaNoise(const cv::Mat* frames, const std::vector<cv::Point>& pixels, co
         int best;
         GammaFit fit;
         if (gammaPixel(I, p.x, kernels::atan2p(S, C), gm, tab, binScale, theta, best, d1, d2, &fit))
-            s.push_back(forwardRss(I, p.x, theta, best, fit, gm) / 9.0f);
+        {
+            float rss;
+            forwardRssOf(I, p.x, theta, &best, 1, fit, gm, &rss);
+            s.push_back(rss / 9.0f);
+        }
     }
     if (s.size() < 50) return 0.0f;
     std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
@@ -809,14 +833,14 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
                     const bool ok = s.r.valid[x] &&
                                     gammaPixel(I, x, s.r.theta[x], gm, tab, binScale, theta, best, d1, d2, &fit);
                     // The three leading candidates of the linearised match are scored again in
-                    // grey levels (forwardRss); the best must beat the others by the linear
+                    // grey levels (forwardRssOf); the best must beat the others by the linear
                     // decoder's likelihood margin, τ·κ.
                     float margin = 0;
                     if (ok) {
-                        const int cand[3] = {best, fit.others[0], fit.others[1]};
+                        int cand[3] = {best, fit.others[0], fit.others[1]};
+                        for (int& c : cand) c = c < tab.K ? c : -1;  // padding is no candidate
                         float r[3];
-                        for (int c = 0; c < 3; ++c)
-                            r[c] = cand[c] >= 0 && cand[c] < tab.K ? forwardRss(I, x, theta, cand[c], fit, gm) : 1e30f;
+                        forwardRssOf(I, x, theta, cand, 3, fit, gm, r);
                         int b = 0;
                         for (int c = 1; c < 3; ++c)
                             if (r[c] < r[b]) b = c;
