@@ -726,6 +726,15 @@ const GammaModel& gammaModel(double gamma) {
     return sharedByKey<GammaModel>(key, [&] { return GammaModel(key / 10.0); });
 }
 
+// gammaPixel of a sampled pixel p; I receives its rows (twelve pointers).
+bool gammaSample(const cv::Mat* frames, cv::Point p, const GammaModel& gm, const MicroTables& tab, float binScale,
+                 const uchar** I, float& theta, int& best, float& d1, float& d2, GammaFit* fit = nullptr) {
+    for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(p.y);
+    const float i0 = I[0][p.x], i1 = I[1][p.x], i2 = I[2][p.x];
+    const float C = (2.0f / 3.0f) * (i0 - 0.5f * (i1 + i2)), S = kInvSqrt3 * (i2 - i1);
+    return gammaPixel(I, p.x, kernels::atan2p(S, C), gm, tab, binScale, theta, best, d1, d2, fit);
+}
+
 // Mean capped match residual of the sampled pixels for a trial γ.
 double gammaResidual(const cv::Mat* frames, const std::vector<cv::Point>& pixels, double gamma,
                      const MicroTables& tab, float binScale) {
@@ -734,12 +743,9 @@ double gammaResidual(const cv::Mat* frames, const std::vector<cv::Point>& pixels
     long count = 0;
     for (const cv::Point& p : pixels) {
         const uchar* I[12];
-        for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(p.y);
-        const float i0 = I[0][p.x], i1 = I[1][p.x], i2 = I[2][p.x];
-        const float C = (2.0f / 3.0f) * (i0 - 0.5f * (i1 + i2)), S = kInvSqrt3 * (i2 - i1);
         float theta, d1, d2;
         int best;
-        if (!gammaPixel(I, p.x, kernels::atan2p(S, C), gm, tab, binScale, theta, best, d1, d2)) continue;
+        if (!gammaSample(frames, p, gm, tab, binScale, I, theta, best, d1, d2)) continue;
         sum += std::min(d1 / 9.0f, 0.2f);
         ++count;
     }
@@ -755,18 +761,12 @@ float gammaNoise(const cv::Mat* frames, const std::vector<cv::Point>& pixels, co
     s.reserve(pixels.size());
     for (const cv::Point& p : pixels) {
         const uchar* I[12];
-        for (int k = 0; k < 12; ++k) I[k] = frames[k].ptr<uchar>(p.y);
-        const float i0 = I[0][p.x], i1 = I[1][p.x], i2 = I[2][p.x];
-        const float C = (2.0f / 3.0f) * (i0 - 0.5f * (i1 + i2)), S = kInvSqrt3 * (i2 - i1);
-        float theta, d1, d2;
+        float theta, d1, d2, rss;
         int best;
         GammaFit fit;
-        if (gammaPixel(I, p.x, kernels::atan2p(S, C), gm, tab, binScale, theta, best, d1, d2, &fit))
-        {
-            float rss;
-            forwardRssOf(I, p.x, theta, &best, 1, fit, gm, &rss);
-            s.push_back(rss / 9.0f);
-        }
+        if (!gammaSample(frames, p, gm, tab, binScale, I, theta, best, d1, d2, &fit)) continue;
+        forwardRssOf(I, p.x, theta, &best, 1, fit, gm, &rss);
+        s.push_back(rss / 9.0f);
     }
     if (s.size() < 50) return 0.0f;
     std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
