@@ -175,7 +175,8 @@ TEST(RealGeometry, EveryCodecFollowsTheSkullCapture) {
 // 0.929 / 0.0010 / 0.10 (0.78 / 0.0015); PhaseShiftModulated 0.889 / 0.0006 / 0.23 (0.82 /
 // 0.0008 / 0.41, its depth-based estimate found 2.02); PhaseShiftMicro 0.989 / 0 / 0.25
 // (0.998 / 0.0034 / 0.25 when it decided on the linearised match alone);
-// PhaseShiftDescatter 0.638 / 0.021 / 0.81; the Gray-code hybrids and Heterodyne as at gamma 1.
+// PhaseShiftDescatter 0.638 / 0.021 / 0.81; PhaseShift3Unwrap 0.950 / 0 / 1.39 px (14.6 px of
+// ripple before it measured gamma); the Gray-code hybrids and Heterodyne as at gamma 1.
 // The remaining period errors are in the dimmest, most crushed pixels.
 TEST(RealGeometry, MultiPeriodCodecsThroughProjectorGamma) {
     SL_REQUIRE_EXAMPLE_DATA();
@@ -192,6 +193,7 @@ TEST(RealGeometry, MultiPeriodCodecsThroughProjectorGamma) {
                            {"GrayCodePhaseShift", {W / 32.0, 0.95, 0.001, ph * W / 32.0}},
                            {"PhaseShiftHeterodyne", {W / 70.0, 0.95, 0.001, ph * W / 70.0}},
                            {"GrayCodeInverse", {1.0, 0.95, 0.001, 0.5}},
+                           {"PhaseShift3Unwrap", {W / 4.0, 0.90, 0.001, 3.0}},
                        });
 }
 

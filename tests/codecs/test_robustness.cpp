@@ -168,6 +168,26 @@ TEST(CueGamma, PhaseShift2x3MeasuresAndUndoesProjectorGamma) {
         }
 }
 
+// PhaseShift3Unwrap has no second group to measure a projector gamma against; its spatially
+// unwrapped phase keeps the 3-step bend as a ripple of three cycles per fringe (7.5 px rms on
+// this view at gamma 2.2). The decoder measures γ by that ripple and undoes it.
+TEST(CueGamma, PhaseShift3UnwrapUndoesTheRipple) {
+    const SyntheticView view = planeView();
+    for (double gamma : {1.0, 1.6, 2.2, 2.8}) {
+        Radiometry rad;
+        rad.gamma = gamma;
+        rad.noiseSigma = 1.0;
+        const Outcome o = run("PhaseShift3Unwrap", view, rad);
+        std::printf("[ cue gamma ] PhaseShift3Unwrap gamma %.1f: rms %.3f px, max %.3f px, valid %.1f %%\n", gamma,
+                    o.err.rms, o.err.maxAbs, 100 * o.err.completeness());
+        // Corrected: 0.27 px rms at 1, 0.30 at 1.6, 0.42 at 2.2, 0.64 at 2.8 (the crushed dark
+        // part of the fringe is noisier); uncorrected it was 7.5 px at 2.2.
+        EXPECT_LE(o.err.rms, 0.8) << "gamma " << gamma;
+        EXPECT_EQ(o.err.bad, 0) << "gamma " << gamma;
+        EXPECT_GE(o.err.completeness(), 0.97) << "gamma " << gamma;
+    }
+}
+
 std::vector<std::string> names() {
     std::vector<std::string> n;
     for (const auto& [k, v] : tolerances()) n.push_back(k);

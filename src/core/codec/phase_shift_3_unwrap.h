@@ -14,6 +14,12 @@
 // or noise), and checks every neighbour index (the original read out of bounds). Only pixels
 // reached from the seed stay in the mask.
 //
+// Projector gamma: an uncompensated response v^γ bends the 3-step phase by about
+// −a(γ)·sin 3θ, which the spatially unwrapped phase keeps as a ripple of three cycles per
+// fringe (7.5 px rms at γ = 2.2). The decoder takes the γ at which the correlation of the
+// phase's second difference along rows with sin 3θ crosses zero (1 unless the linear
+// projector's correlation is five standard errors from zero) and undoes the bend.
+//
 // Absolute offset: spatial unwrapping knows the coordinate only up to a whole period. Without
 // a reference the decoder takes, of the period offsets that keep the most unwrapped pixels
 // (within 1 %) inside [0, L), the one whose mean coordinate is nearest the screen centre L/2.
