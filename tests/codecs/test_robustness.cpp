@@ -4,7 +4,9 @@
 // pixels. The requirement in each case: a pixel is either decoded correctly or masked. "Gross
 // error" below means more than a quarter of the finest period (what an unwrapping or bit error
 // causes; for one-period codecs 5 % of the axis).
+#include <algorithm>
 #include <cstdio>
+#include <vector>
 
 #include "codec_test_util.h"
 #include "codec_tolerances.h"
@@ -129,6 +131,57 @@ TEST_P(Robustness, DepthDiscontinuityIsDecodedOrMasked) {
             if (d < std::min(a, b) - gross || d > std::max(a, b) + gross) ++outside;
         }
     EXPECT_EQ(outside, 0) << name << ": edge pixels decoded off both surfaces";
+}
+
+// Depth edges whose mixed pixels see every proportion of the two surfaces (2 % to 98 % of the
+// near one, varying along the edge) for steps of 23 to 378 px in the projector coordinate, with
+// 0.5 DN of noise. A mixed pixel's phases fit neither surface, and temporal unwrapping can turn them
+// into a coordinate far from both: such a pixel must be masked (or decode between the
+// surfaces). PhaseShiftHeterodyne passed its beat tests with 164 of 1788 such pixels decoded
+// up to 444 px off both surfaces before it tested its phases against the decoded coordinate;
+// PhaseShift3Unwrap's fill crossed a 0.6-period step along the ramp of mixed pixels (the short
+// arc, a period wrong) before it masked their modulation dip. Spatial unwrapping can only take
+// the short arc across any step, so PhaseShift3Unwrap is given the steps where that arc is
+// blocked: 0.43 and 0.6 of its 228 px period.
+TEST_P(Robustness, MixedPixelsOnDepthEdgesAreMaskedOrBetweenTheSurfaces) {
+    const std::string name = GetParam();
+    const bool spatial = name == "PhaseShift3Unwrap";
+    const std::vector<double> steps =
+        spatial ? std::vector<double>{97.1, 137.3} : std::vector<double>{23.1, 97.1, 137.3, 301.9, 377.7};
+    const double gross = std::max(0.25 * finestPeriodFraction(name) * kW, 4 * tolerances().at(name).maxAbs);
+    const int edge = 320;
+    long edgeValid = 0, outside = 0, bad = 0;
+    double worst = 0;
+    for (const double step : steps) {
+        SyntheticView view = planeView();
+        view.u2 = view.u.clone();
+        view.v2 = view.v.clone();
+        view.mix = cv::Mat::zeros(view.u.size(), CV_64F);
+        for (int y = 0; y < view.u.rows; ++y)
+            for (int x = edge; x < view.u.cols; ++x) {
+                view.u.at<double>(y, x) -= step;  // stays on the screen (u ≥ 11)
+                view.v.at<double>(y, x) -= 0.1 * step;
+                if (x == edge) view.mix.at<double>(y, x) = 0.02 + 0.96 * y / (view.u.rows - 1.0);
+            }
+        Radiometry rad;
+        rad.noiseSigma = 0.5;
+        const Outcome o = run(name, view, rad);
+        cv::Mat away(view.u.size(), CV_8U, cv::Scalar(255));
+        away.colRange(edge - 2, edge + 3).setTo(0);
+        bad += compareCoord(o.up, view.u, o.mask, gross, away).bad;
+        for (int y = 0; y < view.u.rows; ++y) {
+            if (!o.mask.at<uchar>(y, edge)) continue;
+            ++edgeValid;
+            const double a = view.u2.at<double>(y, edge), b = a - step, d = o.up.at<float>(y, edge);
+            const double off = std::max({0.0, std::min(a, b) - d, d - std::max(a, b)});
+            if (off > gross) ++outside, worst = std::max(worst, off);
+        }
+    }
+    std::printf("[ robustness ] %s mixed edges: %ld edge pixels decoded, %ld off both surfaces (worst %.1f px), "
+                "%ld gross away from the edge\n",
+                name.c_str(), edgeValid, outside, worst, bad);
+    EXPECT_EQ(outside, 0) << name << ": mixed pixels decoded off both surfaces";
+    EXPECT_EQ(bad, 0) << name << ": gross errors away from the edges";
 }
 
 // The core's recommended codec through an uncompensated projector gamma. Its bend of the 3-step

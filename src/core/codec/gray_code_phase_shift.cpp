@@ -1,5 +1,6 @@
 #include "core/codec/gray_code_phase_shift.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/codec/phase_chain.h"
@@ -17,8 +18,16 @@ void check(const GrayCodePhaseShiftOptions& o) {
 // wrapped phase: near the period's start (φ ≤ π/2) the upper word's period, near its end
 // (φ ≥ 3π/2) the lower one's, in between k2/2 — a code edge misplaced by up to a quarter period
 // never changes the result.
+//
+// A bit is only as good as its plane's distance from the decision level. A pixel that sees one
+// surface is a quarter period from every code edge but the one the rule ignores (the single
+// Gray bit that flips at the nearest half-period border), so all its other planes differ from
+// the mean A by about the amplitude B. A pixel on a depth edge mixes two surfaces' codes, and
+// where their bits differ its planes lie near A. So the second smallest |plane − A|
+// (`margin2`) must exceed B/2.
 SL_SIMD_INLINE void combineRowBody(const uint16_t* __restrict code, const float* __restrict phase,
-                                   const float* __restrict B, const uchar* __restrict mx, float period,
+                                   const float* __restrict B, const uchar* __restrict mx,
+                                   const float* __restrict margin2, float period,
                                    int periods, int n, float* __restrict u, uchar* __restrict m,
                                    uchar* __restrict sh) {
     // Float-only selects: with mixed integer/float conditions the AVX2 build stays scalar.
@@ -27,20 +36,38 @@ SL_SIMD_INLINE void combineRowBody(const uint16_t* __restrict code, const float*
         const int k2 = code[x];
         const float k1 = static_cast<float>(k2 >> 1), k2p = static_cast<float>((k2 + 1) >> 1);
         const float ph = phase[x];
-        const float kl = ph <= 0.5f * kernels::kPi ? k2p : k1;
-        const float k = ph >= 1.5f * kernels::kPi ? k2p - 1.f : kl;
+        const bool low = ph <= 0.5f * kernels::kPi, high = ph >= 1.5f * kernels::kPi;
+        const float kl = low ? k2p : k1;
+        const float k = high ? k2p - 1.f : kl;
         u[x] = (ph / kernels::kTwoPi + k) * period;
         const float b = B[x], sat = mx[x];
-        const bool ok = (b > 10.0f) & (sat < 255.f) & (k >= 0.f) & (k < fp);
+        const bool ok = (b > 10.0f) & (sat < 255.f) & (k >= 0.f) & (k < fp) & (margin2[x] > 0.5f * b);
         m[x] = static_cast<uchar>(ok ? 255.f : 0.f);
         const float sv = b + 0.5f;
         sh[x] = static_cast<uchar>(sv > 255.f ? 255.f : sv);
     }
 }
 SL_SIMD_DISPATCH(void, combineRow,
-                 (const uint16_t* code, const float* phase, const float* B, const uchar* mx, float period,
-                  int periods, int n, float* u, uchar* m, uchar* sh),
-                 (code, phase, B, mx, period, periods, n, u, m, sh))
+                 (const uint16_t* code, const float* phase, const float* B, const uchar* mx, const float* margin2,
+                  float period, int periods, int n, float* u, uchar* m, uchar* sh),
+                 (code, phase, B, mx, margin2, period, periods, n, u, m, sh))
+
+// margin2 = the second smallest |plane − A| over the planes; m1 is scratch (the smallest).
+SL_SIMD_INLINE void planeMarginRowBody(const uchar* const* planes, int count, const float* __restrict A, int n,
+                                       float* __restrict m1, float* __restrict margin2) {
+    for (int x = 0; x < n; ++x) m1[x] = margin2[x] = 1e30f;
+    for (int p = 0; p < count; ++p) {
+        const uchar* __restrict row = planes[p];
+        for (int x = 0; x < n; ++x) {
+            const float d = std::fabs(static_cast<float>(row[x]) - A[x]);
+            margin2[x] = std::min(margin2[x], std::max(m1[x], d));
+            m1[x] = std::min(m1[x], d);
+        }
+    }
+}
+SL_SIMD_DISPATCH(void, planeMarginRow,
+                 (const uchar* const* planes, int count, const float* A, int n, float* m1, float* margin2),
+                 (planes, count, A, n, m1, margin2))
 }  // namespace
 
 GrayCodePhaseShiftEncoder::GrayCodePhaseShiftEncoder(const CodecParams& p, GrayCodePhaseShiftOptions o)
@@ -76,8 +103,8 @@ AxisMaps GrayCodePhaseShiftDecoder::decodeAxis(const cv::Mat* frames, const Code
     out.shading.create(size, CV_8U);
     const int periods = 1 << o_.periodBits;
     kernels::forRows(size.height, [&](int r0, int r1) {
-        kernels::RowScratch s(3, n);
-        float *A = s.row(0), *phase = s.row(1), *B = s.row(2);
+        kernels::RowScratch s(5, n);
+        float *A = s.row(0), *phase = s.row(1), *B = s.row(2), *m1 = s.row(3), *margin2 = s.row(4);
         std::vector<uchar> mx(n);
         std::vector<uint16_t> code(n);
         std::vector<const uchar*> rows(N), planeRows(planes);
@@ -87,7 +114,8 @@ AxisMaps GrayCodePhaseShiftDecoder::decodeAxis(const cv::Mat* frames, const Code
             kernels::phaseGroupRow(rows.data(), w, n, phase, B, A, mx.data());
             for (int p = 0; p < planes; ++p) planeRows[p] = frames[N + p].ptr<uchar>(y);
             kernels::grayCodeRow(planeRows.data(), planes, A, n, code.data());
-            combineRow(code.data(), phase, B, mx.data(), period, periods, n, out.coord.ptr<float>(y),
+            planeMarginRow(planeRows.data(), planes, A, n, m1, margin2);
+            combineRow(code.data(), phase, B, mx.data(), margin2, period, periods, n, out.coord.ptr<float>(y),
                        out.mask.ptr<uchar>(y), out.shading.ptr<uchar>(y));
         }
     });

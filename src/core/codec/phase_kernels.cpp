@@ -5,7 +5,9 @@
 #include "core/codec/avx2_math.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 
 #include <opencv2/core/utility.hpp>
 
@@ -564,6 +566,54 @@ cv::Mat phaseRowPattern(int length, double phi0, double period) {
         row.at<uchar>(0, i) = static_cast<uchar>(std::min(255.0f, std::max(0.0f, v)));
     }
     return row;
+}
+
+NoiseLimitByMean NoiseLimitByMean::fromSample(const std::vector<std::pair<float, float>>& sample, double factor) {
+    NoiseLimitByMean t;
+    if (sample.size() < 400) return t;
+    // The bins' edges from a histogram of the mean levels, then each bin's median of q by
+    // selection: linear in the sample size.
+    auto level = [](float a) { return std::clamp(static_cast<int>(a), 0, 255); };
+    std::array<size_t, 256> hist{};
+    for (const auto& s : sample) ++hist[level(s.first)];
+    constexpr int kBins = 8;
+    std::array<int, 256> binOf{};
+    std::array<std::vector<float>, kBins> q;
+    size_t below = 0;
+    for (int v = 0, b = 0; v < 256; ++v) {
+        // A level goes to the bin its cumulative count's midpoint falls in.
+        const size_t mid = below + hist[v] / 2;
+        b = std::max(b, static_cast<int>(std::min<size_t>(kBins - 1, mid * kBins / sample.size())));
+        binOf[v] = b;
+        below += hist[v];
+    }
+    for (const auto& s : sample) q[binOf[level(s.first)]].push_back(s.second);
+    // Each non-empty bin: the median of q at the median level of its samples.
+    std::array<double, kBins> binAt{}, binLim{};
+    int used = 0;
+    for (int b = 0; b < kBins; ++b) {
+        if (q[b].empty()) continue;
+        std::nth_element(q[b].begin(), q[b].begin() + q[b].size() / 2, q[b].end());
+        const size_t half = q[b].size() / 2;
+        size_t c = 0;
+        int v = 0;
+        for (; v < 255; ++v)
+            if (binOf[v] == b && (c += hist[v]) > half) break;
+        binAt[used] = v;
+        binLim[used] = factor * q[b][q[b].size() / 2];
+        ++used;
+    }
+    // Least squares of the bins' medians on the level, with offset and slope ≥ 0 (read noise
+    // and shot noise): a narrow spread of levels gives no slope to fit, only a constant.
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (int j = 0; j < used; ++j) sx += binAt[j], sy += binLim[j], sxx += binAt[j] * binAt[j], sxy += binAt[j] * binLim[j];
+    const double det = used * sxx - sx * sx;
+    double slope = det > 1e-6 * used * sxx ? (used * sxy - sx * sy) / det : 0, offset = (sy - slope * sx) / used;
+    if (slope < 0) slope = 0, offset = sy / used;
+    if (offset < 0) offset = 0, slope = sxx > 0 ? sxy / sxx : 0;
+    t.offset = static_cast<float>(offset);
+    t.slope = static_cast<float>(slope);
+    return t;
 }
 
 void forRows(int rows, const std::function<void(int, int)>& fn) {

@@ -10,6 +10,8 @@
 #include <cstdint>
 #include <cstring>
 #include <functional>
+#include <limits>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -103,6 +105,17 @@ void unwrapRow(const float* phase, const float* coarse, float period, int maxK, 
 // mask &= (coord < L − 0.5).
 void maskEdgeRow(const float* coord, float length, int n, uchar* mask);
 
+
+// A limit for a per-pixel consistency statistic whose spread is set by the camera noise, which
+// grows with the pixel's mean level A (shot noise): from a sample of (A, q) over mostly clean
+// pixels, the median of q in eight A-quantile bins times `factor`, fitted by offset + slope·A
+// with both ≥ 0 (read noise plus shot noise). Linear in the sample size. Fewer than 400
+// samples give no limit (+inf), so tiny frames are never masked by it.
+struct NoiseLimitByMean {
+    float offset = std::numeric_limits<float>::infinity(), slope = 0;
+    float at(float mean) const { return offset + slope * mean; }
+    static NoiseLimitByMean fromSample(const std::vector<std::pair<float, float>>& sample, double factor);
+};
 
 // Gray-code helpers.
 inline uint32_t grayEncode(uint32_t b) { return b ^ (b >> 1); }

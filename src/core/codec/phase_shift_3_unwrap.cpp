@@ -546,6 +546,20 @@ double rippleGamma(const std::vector<RippleSample>& s) {
 
 }  // namespace
 
+namespace {
+// mask &= shading ≥ 0.6 · max(shading of the 4-neighbours), on the inner pixels of a row (see
+// decodeAxis).
+SL_SIMD_INLINE void maskMixedRowBody(const uchar* __restrict up, const uchar* __restrict row,
+                                     const uchar* __restrict dn, int w, uchar* __restrict mask) {
+    for (int x = 1; x < w - 1; ++x) {
+        const uint16_t mx = std::max(std::max(up[x], dn[x]), std::max(row[x - 1], row[x + 1]));
+        mask[x] = uint16_t(10 * row[x]) < uint16_t(6 * mx) ? 0 : mask[x];
+    }
+}
+SL_SIMD_DISPATCH(void, maskMixedRow, (const uchar* up, const uchar* row, const uchar* dn, int w, uchar* mask),
+                 (up, row, dn, w, mask))
+}  // namespace
+
 AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
     const double period = double(a.length) / PhaseShift3UnwrapEncoder::kPeriods;
     PhaseChainOptions o;
@@ -563,6 +577,17 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     m.mask.row(h - 1).setTo(0);
     m.mask.col(0).setTo(0);
     m.mask.col(w - 1).setTo(0);
+    // Mixed pixels. A pixel on a depth edge sees both surfaces; its phasor is their weighted sum,
+    // whose phase lies on the short arc between theirs and whose modulation drops to
+    // cos(Δ/2) of theirs at an even mix. Along an edge the mix varies, so a column of such pixels
+    // is a ramp of small steps from one surface's phase to the other's: the fill would cross the
+    // edge by the short arc, which is a period wrong whenever the true step exceeds half a period.
+    // A pixel whose modulation is below 0.6 of its brightest 4-neighbour's is masked; that cuts
+    // the ramp wherever Δ > 106°. (Below that the fill's own step limit, π/4, stops direct
+    // crossings, and ramps between steps of 45–106° remain ambiguous.)
+    for (int y = 1; y < h - 1; ++y)
+        maskMixedRow(m.shading.ptr<uchar>(y - 1), m.shading.ptr<uchar>(y), m.shading.ptr<uchar>(y + 1), w,
+                     m.mask.ptr<uchar>(y));
     const uchar* valid = m.mask.ptr<uchar>();
     float* coord = m.coord.ptr<float>();  // continuous (freshly allocated); cycles
 

@@ -79,6 +79,62 @@ SL_SIMD_DISPATCH_HAND_AVX2(void, coarseRow,
                            (const float* p1, const float* p2, const float* p3, float length, int beat12, int n,
                             float* coarse, uchar* mask),
                            (p1, p2, p3, length, beat12, n, coarse, mask))
+
+// The statistic of the residual test (see decodeAxis): q = B²·(r2² + r3²), r_g the wrapped
+// difference between φ_g and the phase the unwrapped coordinate predicts for group g.
+SL_SIMD_INLINE float residualStat(float u, float p2, float p3, float B, float w2, float w3) {
+    constexpr float tp = kernels::kTwoPi, inv = 1.0f / kernels::kTwoPi;
+    float r2 = p2 - u * w2, r3 = p3 - u * w3;
+    r2 -= tp * kernels::roundNearest(r2 * inv);
+    r3 -= tp * kernels::roundNearest(r3 * inv);
+    return B * B * (r2 * r2 + r3 * r3);
+}
+// mask &= q < offset + slope·A + floor·B² on one row.
+SL_SIMD_INLINE void residualMaskRowBody(const float* __restrict coord, const float* __restrict p2,
+                                        const float* __restrict p3, const float* __restrict B,
+                                        const float* __restrict A, float offset, float slope, float w2,
+                                        float w3, float floor, int n, uchar* __restrict mask) {
+    for (int i = 0; i < n; ++i) {
+        const float lim = offset + slope * A[i] + floor * B[i] * B[i];
+        const bool ok = residualStat(coord[i], p2[i], p3[i], B[i], w2, w3) < lim;
+        mask[i] = ok ? mask[i] : 0;
+    }
+}
+#if defined(SL_HAVE_AVX2_KERNELS)
+// residualMaskRowBody in AVX2, 32 pixels per step.
+__attribute__((target("avx2,fma"))) void residualMaskRowAvx2(const float* coord, const float* p2, const float* p3,
+                                                            const float* B, const float* A, float offset,
+                                                            float slope, float w2, float w3, float floor, int n,
+                                                            uchar* mask) {
+    const __m256 vw2 = _mm256_set1_ps(w2), vw3 = _mm256_set1_ps(w3), vfl = _mm256_set1_ps(floor);
+    const __m256 off = _mm256_set1_ps(offset), sl = _mm256_set1_ps(slope);
+    const __m256 tp = _mm256_set1_ps(kernels::kTwoPi), inv = _mm256_set1_ps(1.0f / kernels::kTwoPi);
+    constexpr int R = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+    int i = 0;
+    for (; i + 32 <= n; i += 32) {
+        __m256 ok[4];
+#pragma GCC unroll 4
+        for (int j = 0; j < 4; ++j) {
+            const int o = i + 8 * j;
+            const __m256 u = _mm256_loadu_ps(coord + o), b = _mm256_loadu_ps(B + o);
+            __m256 r2 = _mm256_fnmadd_ps(u, vw2, _mm256_loadu_ps(p2 + o));
+            __m256 r3 = _mm256_fnmadd_ps(u, vw3, _mm256_loadu_ps(p3 + o));
+            r2 = _mm256_fnmadd_ps(tp, _mm256_round_ps(_mm256_mul_ps(r2, inv), R), r2);
+            r3 = _mm256_fnmadd_ps(tp, _mm256_round_ps(_mm256_mul_ps(r3, inv), R), r3);
+            const __m256 b2 = _mm256_mul_ps(b, b);
+            const __m256 q = _mm256_mul_ps(b2, _mm256_fmadd_ps(r2, r2, _mm256_mul_ps(r3, r3)));
+            const __m256 lim = _mm256_fmadd_ps(vfl, b2, _mm256_fmadd_ps(sl, _mm256_loadu_ps(A + o), off));
+            ok[j] = _mm256_cmp_ps(q, lim, _CMP_LT_OQ);
+        }
+        avx2::andMask32(mask + i, ok);
+    }
+    if (i < n) residualMaskRowBody(coord + i, p2 + i, p3 + i, B + i, A + i, offset, slope, w2, w3, floor, n - i, mask + i);
+}
+#endif
+SL_SIMD_DISPATCH_HAND_AVX2(void, residualMaskRow,
+                 (const float* coord, const float* p2, const float* p3, const float* B, const float* A,
+                  float offset, float slope, float w2, float w3, float floor, int n, uchar* mask),
+                 (coord, p2, p3, B, A, offset, slope, w2, w3, floor, n, mask))
 }  // namespace
 
 PhaseShiftHeterodyneEncoder::PhaseShiftHeterodyneEncoder(const CodecParams& p, PhaseShiftHeterodyneOptions o)
@@ -106,31 +162,66 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
     const int* per = o_.periods;
     const int beat12 = per[0] - per[1];
     const float L = static_cast<float>(a.length);
+    const float w2 = kernels::kTwoPi * per[1] / L, w3 = kernels::kTwoPi * per[2] / L;
+    // Per-stripe scratch: the three phases, the finest group's amplitude B and mean A.
+    struct Scratch {
+        kernels::RowScratch s;
+        float *B, *A, *coarse, *ph[3];
+        std::vector<uchar> mx;
+        std::vector<const uchar*> rows;
+        Scratch(int n, int N) : s(6, n), mx(n), rows(N) {
+            B = s.row(0), A = s.row(1), coarse = s.row(2);
+            for (int g = 0; g < 3; ++g) ph[g] = s.row(3 + g);
+        }
+    };
+    // One row up to the residual test.
+    auto decodeRow = [&](Scratch& r, int y, float* coord, uchar* m, uchar* shading) {
+        std::fill(m, m + n, uchar(255));
+        std::fill(r.mx.begin(), r.mx.end(), uchar(0));
+        // The three periods are within 20 % of each other, so the optics pass them with the
+        // same modulation: the finest group's amplitude alone decides the mask.
+        for (int g = 2; g >= 0; --g) {
+            for (int k = 0; k < N; ++k) r.rows[k] = frames[g * N + k].ptr<uchar>(y);
+            // φ2 and φ3 only pick the beat periods (kernels::cuePhaseGroupRow).
+            if (g == 0)
+                kernels::phaseGroupRow(r.rows.data(), w, n, r.ph[g], r.B, r.A, r.mx.data());
+            else
+                kernels::cuePhaseGroupRow(r.rows.data(), w, n, r.ph[g], r.mx.data());
+        }
+        coarseRow(r.ph[0], r.ph[1], r.ph[2], L, beat12, n, r.coarse, m);
+        kernels::unwrapFinishRow(r.ph[0], r.coarse, L / per[0], per[0] - 1, r.B, 10.0f, 1.0f, r.mx.data(), L, n,
+                                 coord, m, shading);
+    };
+    // Residual test. The beat tests bound the phases' disagreement only in beat periods, which
+    // magnify their noise 6 to 12 times, so a pixel that sees two surfaces (a depth edge) can
+    // pass them with phases that fit neither surface and decode far from both. Once u is
+    // known, φ2 and φ3 must match the phases it predicts to within their noise:
+    // q = B²·(r2² + r3²) is then about σ²·χ²₂ (σ the grey-level noise), whatever B. Its limit is
+    // measured on every 4th pixel of 16 rows spread over the frame: 13.3 times the median q at the pixel's mean level, which a
+    // clean pixel exceeds with probability 1e-4 (χ²₂), plus B²·(0.015 rad)² per phase for the
+    // noise-free errors (the cue atan2's 5e-3 rad, pattern quantisation).
+    std::vector<std::pair<float, float>> sample;
+    sample.reserve(16 * (n / 4 + 1));
+    {
+        Scratch r(n, N);
+        std::vector<float> coord(n);
+        std::vector<uchar> m(n), sh(n);
+        const int every = std::max(1, size.height / 16);
+        for (int y = every / 2; y < size.height; y += every) {
+            decodeRow(r, y, coord.data(), m.data(), sh.data());
+            for (int i = 0; i < n; i += 4)
+                if (m[i]) sample.emplace_back(r.A[i], residualStat(coord[i], r.ph[1][i], r.ph[2][i], r.B[i], w2, w3));
+        }
+    }
+    const kernels::NoiseLimitByMean limit = kernels::NoiseLimitByMean::fromSample(sample, 13.3);
+    const float floor = 2 * 0.015f * 0.015f;
     kernels::forRows(size.height, [&](int r0, int r1) {
-        kernels::RowScratch s(5, n);
-        float *B = s.row(0), *tmp = s.row(1);
-        float* ph[3] = {s.row(2), s.row(3), s.row(4)};
-        std::vector<uchar> mxAll(n);
-        std::vector<const uchar*> rows(N);
+        Scratch r(n, N);
         for (int y = r0; y < r1; ++y) {
             uchar* m = out.mask.ptr<uchar>(y);
-            std::fill(m, m + n, uchar(255));
-            std::fill(mxAll.begin(), mxAll.end(), uchar(0));
-            // The three periods are within 20 % of each other, so the optics pass them with the
-            // same modulation: the finest group's amplitude alone decides the mask (in the final
-            // pass).
-            for (int g = 2; g >= 0; --g) {
-                for (int k = 0; k < N; ++k) rows[k] = frames[g * N + k].ptr<uchar>(y);
-                // φ2 and φ3 only pick the beat periods (kernels::cuePhaseGroupRow).
-                if (g == 0)
-                    kernels::phaseGroupRow(rows.data(), w, n, ph[g], B, nullptr, mxAll.data());
-                else
-                    kernels::cuePhaseGroupRow(rows.data(), w, n, ph[g], mxAll.data());
-            }
-            coarseRow(ph[0], ph[1], ph[2], L, beat12, n, tmp, m);
-            // Finest group, with its amplitude B for mask and shading.
-            kernels::unwrapFinishRow(ph[0], tmp, L / per[0], per[0] - 1, B, 10.0f, 1.0f, mxAll.data(), L, n,
-                                     out.coord.ptr<float>(y), m, out.shading.ptr<uchar>(y));
+            float* coord = out.coord.ptr<float>(y);
+            decodeRow(r, y, coord, m, out.shading.ptr<uchar>(y));
+            residualMaskRow(coord, r.ph[1], r.ph[2], r.B, r.A, limit.offset, limit.slope, w2, w3, floor, n, m);
         }
     });
     return out;

@@ -94,6 +94,15 @@ constexpr float kInvSqrt3 = 0.57735026918962576f;
 // candidate beats the true one by RSS_2 − RSS_1 > τ·σ² only with probability ≤ Φ(−√τ); τ = 25
 // is a 5σ test (~3·10⁻⁷ per pixel).
 constexpr float kMarginSigma2 = 25.0f;
+// The best candidate's own residual: RSS_1 ~ σ²·χ²₉ for a pixel that sees one surface, which
+// exceeds 33.7·σ² with probability 1e-4. A pixel on a depth edge mixes two surfaces' pitches
+// into a vector that no single column explains; without this test such pixels passed the
+// margin test with a wrong period (57 of 2400 mixed pixels up to 67 px off both surfaces in
+// Robustness.MixedPixelsOnDepthEdges…).
+constexpr float kResidualSigma2 = 33.7f;
+// Plus the noise-free part of RSS_1 (the candidate table's phase steps before the refinement,
+// pattern quantisation): kModelFloor·B², 0.013·B rms per frame.
+constexpr float kModelFloor = 2e-3f;
 
 // Best and runner-up candidate of one pixel: returns the best index, D1 and D2 (sums over the
 // nine pitches). KP is the padded candidate count (compile-time, so the loops vectorise).
@@ -304,7 +313,8 @@ inline int bestTwoScores(const MicroTables& tab, int bin, const float* y, float 
 // Pass C (per pixel, vectorised): the coordinate of the chosen candidate, x0 = (θ0/2π + k)·p0,
 // refined by one Gauss–Newton step of the twelve-frame model I_j = A + B·cos(2πx/p_j + δ_j)
 // over (A, B, x) (normal equations of the linearisation, solved by Cramer's rule), then the
-// mask: valid, a residual RSS_1 < 0.9·B² (the original's mean normalised residual < 0.1),
+// mask: valid, a residual RSS_1 < 0.9·B² (the original's mean normalised residual < 0.1) and
+// RSS_1 < 33.7·σ² + 2e-3·B² (χ²₉ at 1e-4 plus the model's own error),
 // margin score_1 − score_2 = RSS_2 − RSS_1 > τ·σ² with σ² = α·Ī + β (the sequence's noise
 // model), a refinement step under 2 px and the coordinate on the screen.
 struct NoiseModel {
@@ -432,7 +442,8 @@ inline __attribute__((always_inline)) void microMaskBody(const float* __restrict
         const float b2 = B[x] * B[x];
         const float rss = syy[x] - 12.0f * mean[x] * mean[x] - s1[x];
         const float var = alpha * mean[x] + beta;
-        const bool ok = (valid[x] != 0) & (s1[x] > 0.0f) & (rss < 0.9f * b2) & (s1[x] - s2[x] > kMarginSigma2 * var) &
+        const bool ok = (valid[x] != 0) & (s1[x] > 0.0f) & (rss < 0.9f * b2) & (rss < kResidualSigma2 * var + kModelFloor * b2) &
+                        (s1[x] - s2[x] > kMarginSigma2 * var) &
                         (coord[x] == 0.0f) & (u[x] < edge) & (u[x] >= -0.5f);
         mask[x] = ok ? 255 : 0;
         coord[x] = ok ? u[x] : 0.0f;
