@@ -120,7 +120,8 @@ TEST(PhaseKernels, GrayCodeRoundTripsEveryValue) {
 
 // grayCodeRow: 11 Gray planes of every code 0..2047 on a row of 2051 pixels (the last three
 // repeat codes 0..2; not a multiple of the 16-pixel step, so the scalar tail runs too). A bit is set only when the frame is strictly above the reference; the
-// references include values equal to the frame and below zero.
+// references include values equal to the frame and below zero. With a half range it also counts
+// the planes within it of the reference.
 TEST(PhaseKernels, GrayCodeRowDecodesEveryCodeAgainstItsReference) {
     constexpr int kBits = 11, kN = 2051;
     std::vector<std::vector<uchar>> planes(kBits, std::vector<uchar>(kN));
@@ -135,13 +136,25 @@ TEST(PhaseKernels, GrayCodeRowDecodesEveryCodeAgainstItsReference) {
     }
     std::vector<const uchar*> rows;
     for (auto& pl : planes) rows.push_back(pl.data());
-    std::vector<uint16_t> code(kN);
-    grayCodeRow(rows.data(), kBits, reference.data(), kN, code.data());
+    std::vector<uint16_t> code(kN), plain(kN);
+    std::vector<int16_t> unsure(kN);
+    // halfRange 95.5 around 100.5 covers (5, 196]: the 0-bits (10) are unsure, the 1-bits (200)
+    // not; 100.4 around 100 covers (−1, 200], both; 0 around −3 (lower bound clamped to −1)
+    // covers nothing.
+    std::vector<float> amp(kN);  // the half range is amp / 2
+    for (int c = 0; c < kN; ++c) amp[c] = c % 4 == 0 ? 191.f : c % 4 == 1 ? 200.8f : c % 4 == 2 ? 10.f : 0.f;
+    grayCodeRow(rows.data(), kBits, reference.data(), nullptr, 0.f, kN, plain.data(), nullptr);
+    grayCodeRow(rows.data(), kBits, reference.data(), amp.data(), 0.5f, kN, code.data(), unsure.data());
     for (int c = 0; c < kN; ++c) {
         // kind 2: 0-bits of 10 lie below 99.99, kind 3: 0-bits of 0 lie above −3 (every bit set)
         const int kind = c % 4;
         const uint32_t expect = kind == 3 ? grayDecode((1u << kBits) - 1) : static_cast<uint32_t>(c % 2048);
         ASSERT_EQ(code[c], expect) << "code " << c;
+        ASSERT_EQ(plain[c], expect) << "code " << c;
+        const int ones = __builtin_popcount(grayEncode(static_cast<uint32_t>(c % 2048)));
+        // kind 2: (94, 104] holds neither 10 nor 200.
+        const int want = kind == 0 ? kBits - ones : kind == 1 ? kBits : 0;
+        ASSERT_EQ(-unsure[c], want) << "unsure count of code " << c << " (kind " << kind << ")";
     }
 }
 

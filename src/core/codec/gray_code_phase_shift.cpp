@@ -23,11 +23,11 @@ void check(const GrayCodePhaseShiftOptions& o) {
 // surface is a quarter period from every code edge but the one the rule ignores (the single
 // Gray bit that flips at the nearest half-period border), so all its other planes differ from
 // the mean A by about the amplitude B. A pixel on a depth edge mixes two surfaces' codes, and
-// where their bits differ its planes lie near A. So the second smallest |plane − A|
-// (`margin2`) must exceed B/2.
+// where their bits differ its planes lie near A. So at most one plane may lie within B/2 of A
+// (`unsure`, minus the count of those).
 SL_SIMD_INLINE void combineRowBody(const uint16_t* __restrict code, const float* __restrict phase,
                                    const float* __restrict B, const uchar* __restrict mx,
-                                   const float* __restrict margin2, float period,
+                                   const int16_t* __restrict unsure, float period,
                                    int periods, int n, float* __restrict u, uchar* __restrict m,
                                    uchar* __restrict sh) {
     // Float-only selects: with mixed integer/float conditions the AVX2 build stays scalar.
@@ -41,33 +41,17 @@ SL_SIMD_INLINE void combineRowBody(const uint16_t* __restrict code, const float*
         const float k = high ? k2p - 1.f : kl;
         u[x] = (ph / kernels::kTwoPi + k) * period;
         const float b = B[x], sat = mx[x];
-        const bool ok = (b > 10.0f) & (sat < 255.f) & (k >= 0.f) & (k < fp) & (margin2[x] > 0.5f * b);
+        const bool ok = (b > 10.0f) & (sat < 255.f) & (k >= 0.f) & (k < fp) & (static_cast<float>(unsure[x]) > -1.5f);
         m[x] = static_cast<uchar>(ok ? 255.f : 0.f);
         const float sv = b + 0.5f;
         sh[x] = static_cast<uchar>(sv > 255.f ? 255.f : sv);
     }
 }
 SL_SIMD_DISPATCH(void, combineRow,
-                 (const uint16_t* code, const float* phase, const float* B, const uchar* mx, const float* margin2,
+                 (const uint16_t* code, const float* phase, const float* B, const uchar* mx, const int16_t* unsure,
                   float period, int periods, int n, float* u, uchar* m, uchar* sh),
-                 (code, phase, B, mx, margin2, period, periods, n, u, m, sh))
+                 (code, phase, B, mx, unsure, period, periods, n, u, m, sh))
 
-// margin2 = the second smallest |plane − A| over the planes; m1 is scratch (the smallest).
-SL_SIMD_INLINE void planeMarginRowBody(const uchar* const* planes, int count, const float* __restrict A, int n,
-                                       float* __restrict m1, float* __restrict margin2) {
-    for (int x = 0; x < n; ++x) m1[x] = margin2[x] = 1e30f;
-    for (int p = 0; p < count; ++p) {
-        const uchar* __restrict row = planes[p];
-        for (int x = 0; x < n; ++x) {
-            const float d = std::fabs(static_cast<float>(row[x]) - A[x]);
-            margin2[x] = std::min(margin2[x], std::max(m1[x], d));
-            m1[x] = std::min(m1[x], d);
-        }
-    }
-}
-SL_SIMD_DISPATCH(void, planeMarginRow,
-                 (const uchar* const* planes, int count, const float* A, int n, float* m1, float* margin2),
-                 (planes, count, A, n, m1, margin2))
 }  // namespace
 
 GrayCodePhaseShiftEncoder::GrayCodePhaseShiftEncoder(const CodecParams& p, GrayCodePhaseShiftOptions o)
@@ -103,8 +87,9 @@ AxisMaps GrayCodePhaseShiftDecoder::decodeAxis(const cv::Mat* frames, const Code
     out.shading.create(size, CV_8U);
     const int periods = 1 << o_.periodBits;
     kernels::forRows(size.height, [&](int r0, int r1) {
-        kernels::RowScratch s(5, n);
-        float *A = s.row(0), *phase = s.row(1), *B = s.row(2), *m1 = s.row(3), *margin2 = s.row(4);
+        kernels::RowScratch s(3, n);
+        float *A = s.row(0), *phase = s.row(1), *B = s.row(2);
+        std::vector<int16_t> unsure(n);
         std::vector<uchar> mx(n);
         std::vector<uint16_t> code(n);
         std::vector<const uchar*> rows(N), planeRows(planes);
@@ -113,9 +98,8 @@ AxisMaps GrayCodePhaseShiftDecoder::decodeAxis(const cv::Mat* frames, const Code
             std::fill(mx.begin(), mx.end(), uchar(0));
             kernels::phaseGroupRow(rows.data(), w, n, phase, B, A, mx.data());
             for (int p = 0; p < planes; ++p) planeRows[p] = frames[N + p].ptr<uchar>(y);
-            kernels::grayCodeRow(planeRows.data(), planes, A, n, code.data());
-            planeMarginRow(planeRows.data(), planes, A, n, m1, margin2);
-            combineRow(code.data(), phase, B, mx.data(), margin2, period, periods, n, out.coord.ptr<float>(y),
+            kernels::grayCodeRow(planeRows.data(), planes, A, B, 0.5f, n, code.data(), unsure.data());
+            combineRow(code.data(), phase, B, mx.data(), unsure.data(), period, periods, n, out.coord.ptr<float>(y),
                        out.mask.ptr<uchar>(y), out.shading.ptr<uchar>(y));
         }
     });

@@ -526,36 +526,77 @@ SL_SIMD_INLINE void maskEdgeRowBody(const float* coord, float length, int n, uch
 }
 SL_SIMD_DISPATCH(void, maskEdgeRow, (const float* coord, float length, int n, uchar* mask), (coord, length, n, mask))
 
-SL_SIMD_INLINE void grayCodeRowBody(const uchar* const* planes, int count, const float* __restrict reference,
-                                    int n, uint16_t* __restrict code) {
+template <bool kUnsure>
+SL_SIMD_INLINE void grayCodeRowT(const uchar* const* planes, int count, const float* __restrict reference,
+                                 const float* __restrict amp, float halfScale, int n, uint16_t* __restrict code,
+                                 int16_t* __restrict unsure) {
+    // By reference (see load16).
+    auto narrow = [](const F32x8& r0, const F32x8& r1, I16x16& out) {
+        const I16x8 m0 = __builtin_convertvector(__builtin_convertvector(r0, I32x8), I16x8);
+        const I16x8 m1 = __builtin_convertvector(__builtin_convertvector(r1, I32x8), I16x8);
+        out = __builtin_shufflevector(m0, m1, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    };
     int x = 0;
     for (; x + 16 <= n; x += 16) {
         // frame > reference ⇔ frame > ⌊reference⌋ for integer frames (−1 below zero).
         F32x8 r0, r1;
         std::memcpy(&r0, reference + x, sizeof r0);
         std::memcpy(&r1, reference + x + 8, sizeof r1);
+        I16x16 lo = {}, hi = {}, acc = {};
+        if constexpr (kUnsure) {
+            // Truncation is the floor from −1 up (reference, halfRange ≥ 0).
+            F32x8 h0, h1;
+            std::memcpy(&h0, amp + x, sizeof h0);
+            std::memcpy(&h1, amp + x + 8, sizeof h1);
+            h0 *= halfScale;
+            h1 *= halfScale;
+            F32x8 l0 = r0 - h0, l1 = r1 - h1;
+            l0 = l0 < -1.f ? -1.f : l0;
+            l1 = l1 < -1.f ? -1.f : l1;
+            narrow(l0, l1, lo);
+            narrow(r0 + h0, r1 + h1, hi);
+        }
         r0 = r0 < 0.f ? -1.f : r0;
         r1 = r1 < 0.f ? -1.f : r1;
-        const I16x8 m0 = __builtin_convertvector(__builtin_convertvector(r0, I32x8), I16x8);
-        const I16x8 m1 = __builtin_convertvector(__builtin_convertvector(r1, I32x8), I16x8);
-        const I16x16 mid = __builtin_shufflevector(m0, m1, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        I16x16 mid;
+        narrow(r0, r1, mid);
         I16x16 a, g = {};
         for (int p = 0; p < count; ++p) {
             load16(planes[p] + x, a);
             appendBit(g, a, mid);
+            if constexpr (kUnsure) acc += (a > lo) & (a <= hi);
         }
         grayDecode16(g);
         std::memcpy(code + x, &g, sizeof g);
+        if constexpr (kUnsure) std::memcpy(unsure + x, &acc, sizeof acc);
     }
     for (; x < n; ++x) {
         uint32_t g = 0;
-        for (int p = 0; p < count; ++p) g = (g << 1) | (planes[p][x] > reference[x] ? 1u : 0u);
+        int c = 0;
+        for (int p = 0; p < count; ++p) {
+            g = (g << 1) | (planes[p][x] > reference[x] ? 1u : 0u);
+            if constexpr (kUnsure) {
+                const float h = halfScale * amp[x];
+                const int lo = static_cast<int>(std::max(reference[x] - h, -1.0f));
+                const int hi = static_cast<int>(reference[x] + h);
+                c -= (planes[p][x] > lo) & (planes[p][x] <= hi);
+            }
+        }
         code[x] = static_cast<uint16_t>(grayDecode(g));
+        if constexpr (kUnsure) unsure[x] = static_cast<int16_t>(c);
     }
 }
+SL_SIMD_INLINE void grayCodeRowBody(const uchar* const* planes, int count, const float* reference, const float* amp,
+                                    float halfScale, int n, uint16_t* code, int16_t* unsure) {
+    if (unsure)
+        grayCodeRowT<true>(planes, count, reference, amp, halfScale, n, code, unsure);
+    else
+        grayCodeRowT<false>(planes, count, reference, nullptr, 0.f, n, code, nullptr);
+}
 SL_SIMD_DISPATCH(void, grayCodeRow,
-                 (const uchar* const* planes, int count, const float* reference, int n, uint16_t* code),
-                 (planes, count, reference, n, code))
+                 (const uchar* const* planes, int count, const float* reference, const float* amp, float halfScale,
+                  int n, uint16_t* code, int16_t* unsure),
+                 (planes, count, reference, amp, halfScale, n, code, unsure))
 
 cv::Mat phaseRowPattern(int length, double phi0, double period) {
     cv::Mat row(1, length, CV_8U);

@@ -128,8 +128,11 @@ inline uint32_t grayDecode(uint32_t g) {
     return g;
 }
 // The binary code of `count` Gray bit planes (most significant first) on a row, bit = frame >
-// reference (e.g. the mean of a phase-shift group, ≥ 0).
-void grayCodeRow(const uchar* const* planes, int count, const float* reference, int n, uint16_t* code);
+// reference (e.g. the mean of a phase-shift group, ≥ 0). With `unsure` (and amp ≥ 0):
+// unsure = −(the number of planes with ⌊reference − h⌋ < frame ≤ ⌊reference + h⌋),
+// h = halfScale·amp, i.e. of the bits decided within h of their level.
+void grayCodeRow(const uchar* const* planes, int count, const float* reference, const float* amp, float halfScale,
+                 int n, uint16_t* code, int16_t* unsure);
 
 // 16 pixels in 16-bit lanes, for the bit-plane kernels. GCC vector types, so every dispatched
 // build uses its own register width; signed lanes, whose compares and shifts SSE2 and AVX2 have.
