@@ -137,10 +137,12 @@ TEST_P(Robustness, DepthDiscontinuityIsDecodedOrMasked) {
 // near one, varying along the edge) for steps of 23 to 378 px in the projector coordinate, with
 // 0.5 DN of noise. A mixed pixel's phases fit neither surface, and temporal unwrapping can turn them
 // into a coordinate far from both: such a pixel must be masked (or decode between the
-// surfaces). PhaseShiftHeterodyne passed its beat tests with 164 of 1788 such pixels decoded
-// up to 444 px off both surfaces before it tested its phases against the decoded coordinate;
-// PhaseShift3Unwrap's fill crossed a 0.6-period step along the ramp of mixed pixels (the short
-// arc, a period wrong) before it masked their modulation dip. Spatial unwrapping can only take
+// surfaces). Before this test: PhaseShiftHeterodyne passed its beat tests with 172 of 1095
+// decoded mixed pixels up to 455 px off both surfaces (now it tests its phases against the
+// decoded coordinate); PhaseShift3Unwrap's fill crossed a 0.6-period step along the ramp of
+// mixed pixels by the short arc, a period wrong for the whole far side (now it masks their
+// modulation dip); PhaseShiftMicro had 57 and GrayCodePhaseShift 2 mixed pixels off by 63–67 px
+// (now: the match residual, the unsure Gray planes). Spatial unwrapping can only take
 // the short arc across any step, so PhaseShift3Unwrap is given the steps where that arc is
 // blocked: 0.43 and 0.6 of its 228 px period.
 TEST_P(Robustness, MixedPixelsOnDepthEdgesAreMaskedOrBetweenTheSurfaces) {
