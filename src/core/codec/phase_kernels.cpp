@@ -228,9 +228,14 @@ __attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
                 v = m = avx2::load8(r[k] + i + 8 * j);
             }
             if (kQuad) {
-                static_assert(!kQuad || (N == 4 && kPairs && !kMean), "quadrature: 4-step pairs, no mean");
-                if (k == 0) C[j] = _mm256_mul_ps(cw[0], v);
-                else S[j] = _mm256_mul_ps(sw[1], v);
+                static_assert(!kQuad || (N == 4 && kPairs), "quadrature: 4-step pairs");
+                if (k == 0) {
+                    C[j] = _mm256_mul_ps(cw[0], v);
+                    if (kMean) A[j] = _mm256_mul_ps(aw[0], m);
+                } else {
+                    S[j] = _mm256_mul_ps(sw[1], v);
+                    if (kMean) A[j] = _mm256_fmadd_ps(aw[1], m, A[j]);
+                }
             } else if (k == 0) {
                 S[j] = _mm256_mul_ps(sw[k], v);
                 C[j] = _mm256_mul_ps(cw[k], v);
@@ -313,11 +318,15 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2N(const uchar* const* row
     const bool pairs = N % 2 == 0 && opposedPairs(w);
     const int sel = (amp ? 1 : 0) | (mean ? 2 : 0) | (pairs ? 4 : 0);
     if constexpr (N == 4) {
-        if (pairs && !mean && quadrature(w)) {
-            if (coarse)
+        if (pairs && quadrature(w)) {
+            if (coarse && !mean)
                 phaseGroupAvx2Fixed<4, false, false, true, true, true>(rows, w, n, phase, amp, mean);
+            else if (amp && mean)
+                phaseGroupAvx2Fixed<4, true, true, true, false, true>(rows, w, n, phase, amp, mean);
             else if (amp)
                 phaseGroupAvx2Fixed<4, true, false, true, false, true>(rows, w, n, phase, amp, mean);
+            else if (mean)
+                phaseGroupAvx2Fixed<4, false, true, true, false, true>(rows, w, n, phase, amp, mean);
             else
                 phaseGroupAvx2Fixed<4, false, false, true, false, true>(rows, w, n, phase, amp, mean);
             if (maxIO) maxRowsFixed<N>(rows, n, maxIO);
