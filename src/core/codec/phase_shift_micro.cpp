@@ -101,8 +101,8 @@ constexpr float kMarginSigma2 = 25.0f;
 // Robustness.MixedPixelsOnDepthEdges…).
 constexpr float kResidualSigma2 = 33.7f;
 // Plus the noise-free part of RSS_1 (the candidate table's phase steps before the refinement,
-// pattern quantisation): kModelFloor·B², 0.013·B rms per frame.
-constexpr float kModelFloor = 2e-3f;
+// pattern quantisation): kModelFloor·B², 0.02·B rms per frame.
+constexpr float kModelFloor = 5e-3f;
 
 // Best and runner-up candidate of one pixel: returns the best index, D1 and D2 (sums over the
 // nine pitches). KP is the padded candidate count (compile-time, so the loops vectorise).
@@ -314,7 +314,7 @@ inline int bestTwoScores(const MicroTables& tab, int bin, const float* y, float 
 // refined by one Gauss–Newton step of the twelve-frame model I_j = A + B·cos(2πx/p_j + δ_j)
 // over (A, B, x) (normal equations of the linearisation, solved by Cramer's rule), then the
 // mask: valid, a residual RSS_1 < 0.9·B² (the original's mean normalised residual < 0.1) and
-// RSS_1 < 33.7·σ² + 2e-3·B² (χ²₉ at 1e-4 plus the model's own error),
+// RSS_1 < 33.7·σ² + 5e-3·B² (χ²₉ at 1e-4 plus the model's own error),
 // margin score_1 − score_2 = RSS_2 − RSS_1 > τ·σ² with σ² = α·Ī + β (the sequence's noise
 // model), a refinement step under 2 px and the coordinate on the screen.
 struct NoiseModel {
