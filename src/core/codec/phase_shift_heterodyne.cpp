@@ -89,13 +89,13 @@ SL_SIMD_INLINE float residualStat(float u, float p2, float p3, float B, float w2
     r3 -= tp * kernels::roundNearest(r3 * inv);
     return B * B * (r2 * r2 + r3 * r3);
 }
-// mask &= q < offset + slope·A + floor·B² on one row.
+// mask &= q < offset + slope·A + fixedErr·B² on one row.
 SL_SIMD_INLINE void residualMaskRowBody(const float* __restrict coord, const float* __restrict p2,
                                         const float* __restrict p3, const float* __restrict B,
                                         const float* __restrict A, float offset, float slope, float w2,
-                                        float w3, float floor, int n, uchar* __restrict mask) {
+                                        float w3, float fixedErr, int n, uchar* __restrict mask) {
     for (int i = 0; i < n; ++i) {
-        const float lim = offset + slope * A[i] + floor * B[i] * B[i];
+        const float lim = offset + slope * A[i] + fixedErr * B[i] * B[i];
         const bool ok = residualStat(coord[i], p2[i], p3[i], B[i], w2, w3) < lim;
         mask[i] = ok ? mask[i] : 0;
     }
@@ -104,9 +104,9 @@ SL_SIMD_INLINE void residualMaskRowBody(const float* __restrict coord, const flo
 // residualMaskRowBody in AVX2, 32 pixels per step.
 __attribute__((target("avx2,fma"))) void residualMaskRowAvx2(const float* coord, const float* p2, const float* p3,
                                                             const float* B, const float* A, float offset,
-                                                            float slope, float w2, float w3, float floor, int n,
+                                                            float slope, float w2, float w3, float fixedErr, int n,
                                                             uchar* mask) {
-    const __m256 vw2 = _mm256_set1_ps(w2), vw3 = _mm256_set1_ps(w3), vfl = _mm256_set1_ps(floor);
+    const __m256 vw2 = _mm256_set1_ps(w2), vw3 = _mm256_set1_ps(w3), vfl = _mm256_set1_ps(fixedErr);
     const __m256 off = _mm256_set1_ps(offset), sl = _mm256_set1_ps(slope);
     const __m256 tp = _mm256_set1_ps(kernels::kTwoPi), inv = _mm256_set1_ps(1.0f / kernels::kTwoPi);
     constexpr int R = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
@@ -128,13 +128,14 @@ __attribute__((target("avx2,fma"))) void residualMaskRowAvx2(const float* coord,
         }
         avx2::andMask32(mask + i, ok);
     }
-    if (i < n) residualMaskRowBody(coord + i, p2 + i, p3 + i, B + i, A + i, offset, slope, w2, w3, floor, n - i, mask + i);
+    if (i < n) residualMaskRowBody(coord + i, p2 + i, p3 + i, B + i, A + i, offset, slope, w2, w3, fixedErr, n - i,
+                                   mask + i);
 }
 #endif
 SL_SIMD_DISPATCH_HAND_AVX2(void, residualMaskRow,
                  (const float* coord, const float* p2, const float* p3, const float* B, const float* A,
-                  float offset, float slope, float w2, float w3, float floor, int n, uchar* mask),
-                 (coord, p2, p3, B, A, offset, slope, w2, w3, floor, n, mask))
+                  float offset, float slope, float w2, float w3, float fixedErr, int n, uchar* mask),
+                 (coord, p2, p3, B, A, offset, slope, w2, w3, fixedErr, n, mask))
 }  // namespace
 
 PhaseShiftHeterodyneEncoder::PhaseShiftHeterodyneEncoder(const CodecParams& p, PhaseShiftHeterodyneOptions o)
@@ -196,10 +197,11 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
     // magnify their noise 6 to 12 times, so a pixel that sees two surfaces (a depth edge) can
     // pass them with phases that fit neither surface and decode far from both. Once u is
     // known, φ2 and φ3 must match the phases it predicts to within their noise:
-    // q = B²·(r2² + r3²) is then about σ²·χ²₂ (σ the grey-level noise), whatever B. Its limit is
-    // measured on every 4th pixel of 16 rows spread over the frame: 13.3 times the median q at the pixel's mean level, which a
-    // clean pixel exceeds with probability 1e-4 (χ²₂), plus B²·(0.015 rad)² per phase for the
-    // noise-free errors (the cue atan2's 5e-3 rad, pattern quantisation).
+    // q = B²·(r2² + r3²) is then about σ²·χ²₂ (σ the grey-level noise), whatever B. Its limit,
+    // measured on every 4th pixel of 16 rows spread over the frame, is 13.3 times the median q
+    // at the pixel's mean level, which a clean pixel exceeds with probability 1e-4 (χ²₂), plus
+    // B²·(0.015 rad)² per phase for the noise-free errors (the cue atan2's 5e-3 rad, pattern
+    // quantisation).
     std::vector<std::pair<float, float>> sample;
     sample.reserve(16 * (n / 4 + 1));
     {
@@ -214,14 +216,14 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
         }
     }
     const kernels::NoiseLimitByMean limit = kernels::NoiseLimitByMean::fromSample(sample, 13.3);
-    const float floor = 2 * 0.015f * 0.015f;
+    const float fixedErr = 2 * 0.015f * 0.015f;
     kernels::forRows(size.height, [&](int r0, int r1) {
         Scratch r(n, N);
         for (int y = r0; y < r1; ++y) {
             uchar* m = out.mask.ptr<uchar>(y);
             float* coord = out.coord.ptr<float>(y);
             decodeRow(r, y, coord, m, out.shading.ptr<uchar>(y));
-            residualMaskRow(coord, r.ph[1], r.ph[2], r.B, r.A, limit.offset, limit.slope, w2, w3, floor, n, m);
+            residualMaskRow(coord, r.ph[1], r.ph[2], r.B, r.A, limit.offset, limit.slope, w2, w3, fixedErr, n, m);
         }
     });
     return out;
