@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "codec_test_util.h"
 #include "core/codec/codec.h"
@@ -50,6 +51,34 @@ TEST(GrayCodeInverse, SubPixelAtLowAndHighMagnification) {
         EXPECT_LT(rms, 0.12) << "magnification " << mag;
         EXPECT_LT(worst, 0.4) << "magnification " << mag;
     }
+}
+
+// Defocus: the frames blurred by a Gaussian of σ camera pixels (0.9 projector columns each) with
+// 1 DN of noise. The 1- and 2-column planes lose their contrast first; the decoder drops the
+// planes that most lit pixels see below its contrast threshold and decodes the rest with the same
+// sub-pixel edges. Before it did, σ = 3 kept 64 % of the view at 0.87 px RMS and σ = 4.5 kept
+// 1.8 %; now both keep all of it at 0.14 and 0.25 px (h; v alike).
+TEST(GrayCodeInverse, DefocusedFramesDropTheUnresolvedPlanes) {
+    for (const CodecDir dir : {CodecDir::Horizontal, CodecDir::Vertical})
+        for (const double sigma : {1.5, 3.0, 4.5}) {
+            const CodecParams p{912, 570, dir};
+            auto enc = CodecRegistry::instance().createEncoder("GrayCodeInverse", p);
+            auto dec = CodecRegistry::instance().createDecoder("GrayCodeInverse", p);
+            const SyntheticView view = planeView();
+            Radiometry rad;
+            rad.noiseSigma = 1.0;
+            FrameSequence frames = renderFrames(*enc, view, rad);
+            for (cv::Mat& f : frames) cv::GaussianBlur(f, f, cv::Size(0, 0), sigma, sigma, cv::BORDER_REFLECT101);
+            const DecodedMaps m = dec->decode(frames);
+            const bool h = dir == CodecDir::Horizontal;
+            const CoordError e = compareCoord(h ? m.up : m.vp, h ? view.u : view.v, m.mask, 2.0);
+            std::printf("[ defocus ] GrayCodeInverse %s sigma %.1f: valid %.3f, rms %.3f px, max %.2f px\n",
+                        toString(dir).c_str(), sigma, e.completeness(), e.rms, e.maxAbs);
+            EXPECT_GE(e.completeness(), 0.99) << toString(dir) << " sigma " << sigma;
+            EXPECT_LE(e.rms, sigma < 2 ? 0.1 : sigma < 4 ? 0.2 : 0.35) << toString(dir) << " sigma " << sigma;
+            // Errors stay within the coarsest dropped stripe (8 columns at σ = 4.5), no code errors.
+            EXPECT_LE(e.maxAbs, sigma < 2 ? 2.0 : 6.0) << toString(dir) << " sigma " << sigma;
+        }
 }
 
 }  // namespace

@@ -448,13 +448,10 @@ SL_SIMD_INLINE void contrastRowBody(const uchar* const* f, int bits, int n, ucha
 SL_SIMD_DISPATCH(void, contrastRow, (const uchar* const* f, int bits, int n, uchar* const* contrast),
                  (f, bits, n, contrast))
 
-}  // namespace
-
-AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
-    const int bits = GrayCodeInverseEncoder::bitsFor(a.length);
-    if (bits > kMaxPlanes)
-        throw CodecError("GrayCodeInverse: an axis of " + std::to_string(a.length) + " px needs " +
-                         std::to_string(bits) + " planes, at most " + std::to_string(kMaxPlanes) + " are supported");
+// The first `bits` planes decoded as the Gray code of an axis of `length` columns (a coarser
+// code when the finest planes are dropped: the top planes of gray(c) are gray(c >> k)).
+AxisMaps decodePlanes(const cv::Mat* frames, int bits, int length, bool vertical) {
+    constexpr int kMinContrast = GrayCodeInverseDecoder::kMinContrast;
     const cv::Size size = frames[0].size();
     const int w = size.width, h = size.height;
     AxisMaps out;
@@ -466,7 +463,7 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     // when `contrast` is given).
     auto decodeRow = [&](int y, std::vector<const uchar*>& rows, uchar* const* contrast) {
         for (int k = 0; k < 2 * bits; ++k) rows[k] = frames[k].ptr<uchar>(y);
-        bitPlanesRow(rows.data(), bits, w, kMinContrast, a.length, codes.ptr<uint16_t>(y), out.mask.ptr<uchar>(y),
+        bitPlanesRow(rows.data(), bits, w, kMinContrast, length, codes.ptr<uint16_t>(y), out.mask.ptr<uchar>(y),
                      out.shading.ptr<uchar>(y), contrast);
     };
     // Contrast rows of `bits` planes: n + 1 bytes each (the horizontal pass reads pixel i + 1).
@@ -475,7 +472,7 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
         rowPtr.resize(bits);
         for (int p = 0; p < bits; ++p) rowPtr[p] = buf.data() + static_cast<size_t>(p) * (w + 1);
     };
-    if (!a.vertical) {
+    if (!vertical) {
         // Everything per camera row while its frames are in cache.
         kernels::forRows(h, [&](int r0, int r1) {
             // Pair x is (x, x + 1), x < w − 1; entry w − 1 is a sentinel (no edge, no change)
@@ -555,6 +552,66 @@ AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
                            out.coord.ptr<float>(y) + x0);
         }
     });
+    return out;
+}
+
+// The share of lit pixels (some plane at twice the contrast threshold) on which a plane's
+// contrast is below the threshold, per plane, from every 4th pixel of 16 rows.
+std::vector<double> lowContrastShare(const cv::Mat* frames, int bits) {
+    constexpr int kMin = GrayCodeInverseDecoder::kMinContrast;
+    const int w = frames[0].cols, h = frames[0].rows;
+    std::vector<long> low(bits, 0);
+    long lit = 0;
+    std::vector<int> c(bits);
+    std::vector<const uchar*> row(2 * bits);
+    const int every = std::max(1, h / 16);
+    for (int y = every / 2; y < h; y += every) {
+        for (int k = 0; k < 2 * bits; ++k) row[k] = frames[k].ptr<uchar>(y);
+        for (int x = 0; x < w; x += 4) {
+            int mx = 0;
+            for (int p = 0; p < bits; ++p) {
+                c[p] = std::abs(int(row[2 * p][x]) - int(row[2 * p + 1][x]));
+                mx = std::max(mx, c[p]);
+            }
+            if (mx < 2 * kMin) continue;
+            ++lit;
+            for (int p = 0; p < bits; ++p) low[p] += c[p] < kMin;
+        }
+    }
+    std::vector<double> share(bits, 0.0);
+    if (lit >= 200)
+        for (int p = 0; p < bits; ++p) share[p] = double(low[p]) / lit;
+    return share;
+}
+
+}  // namespace
+
+AxisMaps GrayCodeInverseDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
+    const int bits = GrayCodeInverseEncoder::bitsFor(a.length);
+    if (bits > kMaxPlanes)
+        throw CodecError("GrayCodeInverse: an axis of " + std::to_string(a.length) + " px needs " +
+                         std::to_string(bits) + " planes, at most " + std::to_string(kMaxPlanes) + " are supported");
+    // Planes finer than the optics resolve. A plane of period 2^(p+1) columns keeps its
+    // contrast only where the camera and projector blur is well below that period; once the
+    // finest planes are below the contrast threshold on most lit pixels, every pixel would have
+    // two or more low-contrast planes and be masked. Those planes are dropped instead (while more
+    // than half the lit pixels see them below threshold): the remaining top planes are the Gray
+    // code of c >> k, decoded with the same sub-pixel edges, and u = (u' + ½)·2^k − ½.
+    const std::vector<double> low = lowContrastShare(frames, bits);
+    int k = 0;
+    while (k < bits - 1 && low[bits - 1 - k] > 0.5) ++k;
+    if (k == 0) return decodePlanes(frames, bits, a.length, a.vertical);
+    const int length = (a.length + (1 << k) - 1) >> k;
+    AxisMaps out = decodePlanes(frames, bits - k, length, a.vertical);
+    const float scale = static_cast<float>(1 << k), edge = a.length - 0.5f;
+    for (int y = 0; y < out.coord.rows; ++y) {
+        float* u = out.coord.ptr<float>(y);
+        uchar* m = out.mask.ptr<uchar>(y);
+        for (int x = 0; x < out.coord.cols; ++x) {
+            u[x] = (u[x] + 0.5f) * scale - 0.5f;
+            m[x] = u[x] < edge ? m[x] : 0;
+        }
+    }
     return out;
 }
 
