@@ -1,6 +1,5 @@
 #include "core/codec/gray_code_phase_shift.h"
 
-#include <algorithm>
 #include <cmath>
 
 #include "core/codec/phase_chain.h"

@@ -544,9 +544,6 @@ double rippleGamma(const std::vector<RippleSample>& s) {
     return 1.0;
 }
 
-}  // namespace
-
-namespace {
 // mask &= shading ≥ 0.6 · max(shading of the 4-neighbours), on the inner pixels of a row (see
 // decodeAxis).
 SL_SIMD_INLINE void maskMixedRowBody(const uchar* __restrict up, const uchar* __restrict row,
