@@ -23,6 +23,11 @@ struct Outcome {
     cv::Mat up, mask;
 };
 
+// "Gross": more than a quarter of the finest period, and at least 4 times the ideal maximum error.
+double grossError(const std::string& name) {
+    return std::max(0.25 * finestPeriodFraction(name) * kW, 4 * tolerances().at(name).maxAbs);
+}
+
 Outcome run(const std::string& name, const SyntheticView& view, const Radiometry& rad) {
     const CodecParams p{kW, kH, CodecDir::Horizontal};
     auto enc = CodecRegistry::instance().createEncoder(name, p);
@@ -34,9 +39,42 @@ Outcome run(const std::string& name, const SyntheticView& view, const Radiometry
     Outcome o;
     o.up = m.up;
     o.mask = m.mask;
-    const double gross = std::max(0.25 * finestPeriodFraction(name) * kW, 4 * tolerances().at(name).maxAbs);
-    o.err = compareCoord(m.up, view.u, m.mask, gross);
+    o.err = compareCoord(m.up, view.u, m.mask, grossError(name));
     return o;
+}
+
+// A vertical depth edge at column `edge`: from there on the view sees a far surface whose
+// coordinates are shifted by (du, dv); the edge column mixes in the near surface (u2, v2, the
+// unshifted view) with weight mix(y).
+template <class Mix>
+SyntheticView edgeView(int edge, double du, double dv, Mix mix) {
+    SyntheticView view = planeView();
+    view.u2 = view.u.clone();
+    view.v2 = view.v.clone();
+    view.mix = cv::Mat::zeros(view.u.size(), CV_64F);
+    for (int y = 0; y < view.u.rows; ++y)
+        for (int x = edge; x < view.u.cols; ++x) {
+            view.u.at<double>(y, x) += du;
+            view.v.at<double>(y, x) += dv;
+            if (x == edge) view.mix.at<double>(y, x) = mix(y);
+        }
+    return view;
+}
+
+// The valid pixels of columns x0..x1 that decode more than `gross` outside the range between the
+// near surface (u2) and the far one (u2 + du); the worst such distance into `worst`.
+long offBothSurfaces(const Outcome& o, const SyntheticView& view, int x0, int x1, double du, double gross,
+                     double& worst, long& valid) {
+    long outside = 0;
+    for (int y = 0; y < view.u.rows; ++y)
+        for (int x = x0; x <= x1; ++x) {
+            if (!o.mask.at<uchar>(y, x)) continue;
+            ++valid;
+            const double a = view.u2.at<double>(y, x), b = a + du, d = o.up.at<float>(y, x);
+            const double off = std::max({0.0, std::min(a, b) - d, d - std::max(a, b)});
+            if (off > gross) ++outside, worst = std::max(worst, off);
+        }
+    return outside;
 }
 
 class Robustness : public ::testing::TestWithParam<std::string> {};
@@ -100,19 +138,11 @@ TEST_P(Robustness, ProjectorGammaCausesNoGrossErrors) {
 // A vertical step in the projector coordinate (a depth edge) with 50/50 mixed pixels on it.
 TEST_P(Robustness, DepthDiscontinuityIsDecodedOrMasked) {
     const std::string name = GetParam();
-    SyntheticView view = planeView();
     const int edge = 320;
-    view.u2 = view.u.clone();
-    view.v2 = view.v.clone();
-    view.mix = cv::Mat::zeros(view.u.size(), CV_64F);
-    for (int y = 0; y < view.u.rows; ++y)
-        for (int x = edge; x < view.u.cols; ++x) {
-            view.u.at<double>(y, x) += 137.3;
-            view.v.at<double>(y, x) += 61.7;
-            if (x == edge) view.mix.at<double>(y, x) = 0.5;  // half of it sees the near surface
-        }
+    // Half of the edge column sees the near surface.
+    const SyntheticView view = edgeView(edge, 137.3, 61.7, [](int) { return 0.5; });
     const Outcome o = run(name, view, Radiometry{});
-    const double gross = std::max(0.25 * finestPeriodFraction(name) * kW, 4 * tolerances().at(name).maxAbs);
+    const double gross = grossError(name);
     cv::Mat away(view.u.size(), CV_8U, cv::Scalar(255));
     away.colRange(edge - 2, edge + 3).setTo(0);
     const CoordError e = compareCoord(o.up, view.u, o.mask, gross, away);
@@ -122,14 +152,9 @@ TEST_P(Robustness, DepthDiscontinuityIsDecodedOrMasked) {
     // Spatial unwrapping cannot cross a step of more than a quarter period; one side is masked.
     EXPECT_GE(e.completeness(), name == "PhaseShift3Unwrap" ? 0.3 : 0.7) << name;
     // On the edge: masked, or between the two surfaces.
-    long outside = 0;
-    for (int y = 0; y < view.u.rows; ++y)
-        for (int x = edge - 2; x <= edge + 2; ++x) {
-            if (!o.mask.at<uchar>(y, x)) continue;
-            const double a = view.u2.at<double>(y, x), b = view.u2.at<double>(y, x) + 137.3;
-            const double d = o.up.at<float>(y, x);
-            if (d < std::min(a, b) - gross || d > std::max(a, b) + gross) ++outside;
-        }
+    double worst = 0;
+    long valid = 0;
+    const long outside = offBothSurfaces(o, view, edge - 2, edge + 2, 137.3, gross, worst, valid);
     EXPECT_EQ(outside, 0) << name << ": edge pixels decoded off both surfaces";
 }
 
@@ -150,34 +175,23 @@ TEST_P(Robustness, MixedPixelsOnDepthEdgesAreMaskedOrBetweenTheSurfaces) {
     const bool spatial = name == "PhaseShift3Unwrap";
     const std::vector<double> steps =
         spatial ? std::vector<double>{97.1, 137.3} : std::vector<double>{23.1, 97.1, 137.3, 301.9, 377.7};
-    const double gross = std::max(0.25 * finestPeriodFraction(name) * kW, 4 * tolerances().at(name).maxAbs);
+    const double gross = grossError(name);
     const int edge = 320;
     long edgeValid = 0, outside = 0, bad = 0;
     double worst = 0;
+    const int rows = planeView().u.rows;
     for (const double step : steps) {
-        SyntheticView view = planeView();
-        view.u2 = view.u.clone();
-        view.v2 = view.v.clone();
-        view.mix = cv::Mat::zeros(view.u.size(), CV_64F);
-        for (int y = 0; y < view.u.rows; ++y)
-            for (int x = edge; x < view.u.cols; ++x) {
-                view.u.at<double>(y, x) -= step;  // stays on the screen (u ≥ 11)
-                view.v.at<double>(y, x) -= 0.1 * step;
-                if (x == edge) view.mix.at<double>(y, x) = 0.02 + 0.96 * y / (view.u.rows - 1.0);
-            }
+        // The far side shifted down, so it stays on the screen (u ≥ 11).
+        const SyntheticView view = edgeView(edge, -step, -0.1 * step, [&](int y) {
+            return 0.02 + 0.96 * y / (rows - 1.0);
+        });
         Radiometry rad;
         rad.noiseSigma = 0.5;
         const Outcome o = run(name, view, rad);
         cv::Mat away(view.u.size(), CV_8U, cv::Scalar(255));
         away.colRange(edge - 2, edge + 3).setTo(0);
         bad += compareCoord(o.up, view.u, o.mask, gross, away).bad;
-        for (int y = 0; y < view.u.rows; ++y) {
-            if (!o.mask.at<uchar>(y, edge)) continue;
-            ++edgeValid;
-            const double a = view.u2.at<double>(y, edge), b = a - step, d = o.up.at<float>(y, edge);
-            const double off = std::max({0.0, std::min(a, b) - d, d - std::max(a, b)});
-            if (off > gross) ++outside, worst = std::max(worst, off);
-        }
+        outside += offBothSurfaces(o, view, edge, edge, -step, gross, worst, edgeValid);
     }
     std::printf("[ robustness ] %s mixed edges: %ld edge pixels decoded, %ld off both surfaces (worst %.1f px), "
                 "%ld gross away from the edge\n",
