@@ -65,7 +65,9 @@ DecodedMaps render(const cv::Matx33d& R, const cv::Vec3d& t) {
             m.mask.at<uchar>(y, x) = 255;
         }
     // Decoding noise of 0.05 projector px (noise-free maps make every robust fit degenerate).
-    cv::RNG rng(uint64_t(1000 * t[0] + t[1]) + 17);
+    // The seed through int64_t: the pose offset can be negative, and converting a negative double
+    // straight to an unsigned type is undefined.
+    cv::RNG rng(uint64_t(int64_t(1000 * t[0] + t[1])) + 17);
     cv::Mat noise(kCam, CV_32F);
     rng.fill(noise, cv::RNG::NORMAL, 0, 0.05);
     m.up += noise;
