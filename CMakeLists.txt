@@ -16,8 +16,8 @@ option(SLSTUDIO_BUILD_BENCH "Build the Google Benchmark suites" ON)
 option(SLSTUDIO_WITH_ARAVIS "Build the Aravis (GenICam) camera backend" ON)
 option(SLSTUDIO_WITH_DC1394 "Build the IIDC (libdc1394) camera backend" ON)
 option(SLSTUDIO_WITH_GLFW "Build the GLFW projector backend" ON)
-# Sanitizer build, e.g. -DSLSTUDIO_SANITIZE=address,undefined,float-cast-overflow (CI builds the core, the CLI and
-# their tests this way). Every finding is fatal, so a test that trips one fails.
+# Sanitizer build, e.g. -DSLSTUDIO_SANITIZE=address,undefined,float-cast-overflow (CI builds the
+# core, the CLI and their tests this way). Every finding is fatal, so a test that trips one fails.
 set(SLSTUDIO_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list (empty: none)")
 if(SLSTUDIO_SANITIZE)
   add_compile_options(-fsanitize=${SLSTUDIO_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
