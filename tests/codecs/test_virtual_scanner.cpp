@@ -3,6 +3,7 @@
 // distance). Frames are rendered from the codec's own patterns, decoded, triangulated with the
 // rig's calibration and compared with the renderer's ground-truth depth. Bounds are per codec
 // (docs/codecs.md lists the measured values next to them).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -13,6 +14,7 @@
 #include "core/codec/phase_shift_3_unwrap.h"
 #include "core/sim/virtual_scanner.h"
 #include "core/triangulation/triangulator.h"
+#include "codec_tolerances.h"
 #include "plane_rig.h"
 
 namespace sl::test {
@@ -119,6 +121,92 @@ INSTANTIATE_TEST_SUITE_P(Codecs, VirtualScannerAccuracy, ::testing::ValuesIn(cas
                          [](const auto& info) {
                              return std::get<0>(info.param) + "_" + toString(std::get<1>(info.param));
                          });
+
+// The default scene (depth edges between the objects and the wall, folds seen at grazing
+// angle, a checkerboard table) through a defocused camera: a Gaussian blur of 1.5 px, so that
+// every pixel within about 3 px of an edge or a fold mixes several surface points. Such a pixel
+// may decode any coordinate its footprint sees, but nothing else: a valid pixel must decode
+// within the range of the true coordinate over its 7×7 neighbourhood, or be masked. Counted are
+// the pixels outside that range by more than a quarter of the finest period (at least 4 px),
+// which is what a wrong period or a near-alias of a multi-frequency code makes. This is the
+// multi-period codecs' test (their mixed phases can unwrap to a wrong period). Measured, of
+// 0.66–0.85 M valid pixels: 0 for PhaseShift2x3, NStep, Modulated, N, GrayCodeInverse and
+// GrayCodePhaseShift; PhaseShiftHeterodyne 51 (190 before its amplitude test), PhaseShiftMicro
+// 179 (worst 145 px: its candidates are scored on the same blurred mixture), PhaseShift3Unwrap
+// 1. Without the blur all of them are at 0 (Micro 1).
+class DefocusedScene : public ::testing::TestWithParam<std::string> {};
+
+struct DefocusRig {
+    sim::VirtualScanner scanner;
+};
+
+DefocusRig& defocusRig() {
+    static DefocusRig* r = [] {
+        sim::VirtualRig vr = sim::VirtualRig::loadDefault();
+        vr.radiometry.camera.defocusSigmaPx = 1.5;
+        return new DefocusRig{sim::VirtualScanner(std::move(vr), sim::Scene::loadDefault())};
+    }();
+    return *r;
+}
+
+long outsideFootprintBound(const std::string& name) {
+    static const std::map<std::string, long> b = {{"PhaseShiftHeterodyne", 70}, {"PhaseShiftMicro", 230}};
+    const auto it = b.find(name);
+    return it == b.end() ? 10 : it->second;
+}
+
+TEST_P(DefocusedScene, BlurredEdgesDecodeWithinTheirFootprintOrAreMasked) {
+    const std::string name = GetParam();
+    DefocusRig& r = defocusRig();
+    const sim::GroundTruth& gt = r.scanner.groundTruth();
+    const cv::Size screen = r.scanner.projectorSize();
+    auto dec = CodecRegistry::instance().createDecoder(name, {screen.width, screen.height, CodecDir::Horizontal});
+    if (auto* su = dynamic_cast<PhaseShift3UnwrapDecoder*>(dec.get())) {
+        const cv::Point c(gt.mask.cols / 2, gt.mask.rows / 2);
+        su->setReference(c, gt.up.at<float>(c), false);
+    }
+    const DecodedMaps maps = dec->decode(r.scanner.renderSequence(name, CodecDir::Horizontal));
+    // The finest period in px (PhaseShiftMicro's ~70 px does not scale with the screen; the
+    // core codecs are not in codec_tolerances.h).
+    const std::map<std::string, double> core = {{"PhaseShift2x3", screen.width / 16.0},
+                                                {"PhaseShift3", double(screen.width)},
+                                                {"GrayCode", 2.0},
+                                                {"PhaseShiftMicro", 70.0}};
+    const double finest =
+        core.count(name) ? core.at(name) : finestPeriodFraction(name) * screen.width;
+    const double gross = std::max(4.0, 0.25 * finest);
+    constexpr int R = 3;
+    long valid = 0, outside = 0;
+    double worst = 0;
+    for (int y = R; y < gt.mask.rows - R; ++y)
+        for (int x = R; x < gt.mask.cols - R; ++x) {
+            if (!gt.mask.at<uchar>(y, x) || !maps.mask.at<uchar>(y, x)) continue;
+            ++valid;
+            float lo = 1e9f, hi = -1e9f;
+            for (int dy = -R; dy <= R; ++dy)
+                for (int dx = -R; dx <= R; ++dx) {
+                    if (!gt.mask.at<uchar>(y + dy, x + dx)) continue;
+                    const float t = gt.up.at<float>(y + dy, x + dx);
+                    lo = std::min(lo, t), hi = std::max(hi, t);
+                }
+            const float v = maps.up.at<float>(y, x);
+            const double off = std::max({0.0f, lo - v, v - hi});
+            if (off > gross) ++outside, worst = std::max(worst, off);
+        }
+    std::printf("[ defocus ] %-22s %ld valid, %ld outside their footprint by > %.1f px (worst %.0f px)\n",
+                name.c_str(), valid, outside, gross, worst);
+    ASSERT_GT(valid, 100000) << name;
+    EXPECT_LE(outside, outsideFootprintBound(name)) << name;
+}
+
+std::vector<std::string> defocusCases() {
+    return {"PhaseShift2x3",       "PhaseShift3Unwrap",  "PhaseShiftNStep",      "PhaseShiftModulated",
+            "PhaseShiftMicro",     "GrayCodeInverse",    "GrayCodePhaseShift",   "PhaseShiftHeterodyne",
+            "PhaseShiftN"};
+}
+
+INSTANTIATE_TEST_SUITE_P(Codecs, DefocusedScene, ::testing::ValuesIn(defocusCases()),
+                         [](const auto& info) { return info.param; });
 
 }  // namespace
 }  // namespace sl::test

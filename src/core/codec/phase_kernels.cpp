@@ -206,7 +206,9 @@ namespace {
 // kCoarse: the coarse atan2 (error < 5e-3 rad) for cue groups.
 // kQuad: a 4-step group in quadrature (shifts 0, π/2, π, 3π/2 from 0): the pair (0, 2) has no
 // sin weight and the pair (1, 3) no cos weight, so S and C are one product each.
-template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse, int U, bool kQuad = false>
+// kAmpSq: amp gets ampScale·(S² + C²) (the caller passes the squared scale) instead of
+// ampScale·hypot(S, C).
+template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse, int U, bool kQuad = false, bool kAmpSq = false>
 __attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
     const uchar* const* r, const __m256* cw, const __m256* sw, const __m256* aw, __m256 ampScale, int i,
     float* __restrict phase, float* __restrict amp, float* __restrict mean) {
@@ -250,14 +252,15 @@ __attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
 #pragma GCC unroll 4
     for (int j = 0; j < U; ++j) {
         _mm256_storeu_ps(phase + i + 8 * j, ph[j]);
-        if (kAmp)
-            _mm256_storeu_ps(amp + i + 8 * j, _mm256_mul_ps(ampScale, _mm256_sqrt_ps(_mm256_fmadd_ps(
-                                                                          S[j], S[j], _mm256_mul_ps(C[j], C[j])))));
+        if (kAmp) {
+            const __m256 s2 = _mm256_fmadd_ps(S[j], S[j], _mm256_mul_ps(C[j], C[j]));
+            _mm256_storeu_ps(amp + i + 8 * j, _mm256_mul_ps(ampScale, kAmpSq ? s2 : _mm256_sqrt_ps(s2)));
+        }
         if (kMean) _mm256_storeu_ps(mean + i + 8 * j, A[j]);
     }
 }
 
-template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse = false, bool kQuad = false>
+template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse = false, bool kQuad = false, bool kAmpSq = false>
 __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const* rowsIn, const StepWeights& w,
                                                               int n, float* __restrict phase,
                                                               float* __restrict amp, float* __restrict mean) {
@@ -269,19 +272,23 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const*
         sw[k] = _mm256_set1_ps(w.s[k]);
         aw[k] = _mm256_set1_ps(w.a[k]);
     }
-    const __m256 ampScale = _mm256_set1_ps(w.ampScale);
+    const __m256 ampScale = _mm256_set1_ps(kAmpSq ? w.ampScale * w.ampScale : w.ampScale);
     int i = 0;
     for (; i + 32 <= n; i += 32) {
         if ((i & 63) == 0) avx2::prefetchAhead(r, N, i);
-        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 4, kQuad>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
+        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 4, kQuad, kAmpSq>(r, cw, sw, aw, ampScale, i, phase, amp,
+                                                                            mean);
     }
     for (; i + 8 <= n; i += 8)
-        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 1, kQuad>(r, cw, sw, aw, ampScale, i, phase, amp, mean);
+        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 1, kQuad, kAmpSq>(r, cw, sw, aw, ampScale, i, phase, amp,
+                                                                            mean);
     if (i < n) {
         const uchar* tail[N];
         for (int k = 0; k < N; ++k) tail[k] = r[k] + i;
         phaseGroupFixed<N, kAmp, kMean, false>(tail, w, n - i, phase + i, kAmp ? amp + i : nullptr,
                                                kMean ? mean + i : nullptr, nullptr);
+        if (kAmpSq)
+            for (int k = i; k < n; ++k) amp[k] *= amp[k];
     }
 }
 
@@ -318,7 +325,9 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2N(const uchar* const* row
     const int sel = (amp ? 1 : 0) | (mean ? 2 : 0) | (pairs ? 4 : 0);
     if constexpr (N == 4) {
         if (pairs && quadrature(w)) {
-            if (coarse && !mean)
+            if (coarse && amp)  // a cue's amplitude is the squared one (cuePhaseGroupRow)
+                phaseGroupAvx2Fixed<4, true, false, true, true, true, true>(rows, w, n, phase, amp, mean);
+            else if (coarse && !mean)
                 phaseGroupAvx2Fixed<4, false, false, true, true, true>(rows, w, n, phase, amp, mean);
             else if (amp && mean)
                 phaseGroupAvx2Fixed<4, true, true, true, false, true>(rows, w, n, phase, amp, mean);
@@ -336,6 +345,10 @@ __attribute__((target("avx2,fma"))) void phaseGroupAvx2N(const uchar* const* row
         phaseGroupAvx2Fixed<N, false, false, false, true>(rows, w, n, phase, amp, mean);
     else if (coarse && sel == 4)
         phaseGroupAvx2Fixed<N, false, false, N % 2 == 0, true>(rows, w, n, phase, amp, mean);
+    else if (coarse && sel == 1)
+        phaseGroupAvx2Fixed<N, true, false, false, true, false, true>(rows, w, n, phase, amp, mean);
+    else if (coarse && sel == 5)
+        phaseGroupAvx2Fixed<N, true, false, N % 2 == 0, true, false, true>(rows, w, n, phase, amp, mean);
     else switch (sel) {
         case 0: phaseGroupAvx2Fixed<N, false, false, false>(rows, w, n, phase, amp, mean); break;
         case 1: phaseGroupAvx2Fixed<N, true, false, false>(rows, w, n, phase, amp, mean); break;
@@ -370,23 +383,29 @@ SL_SIMD_DISPATCH_HAND_AVX2(void, phaseGroupRow,
 
 #if defined(SL_HAVE_AVX2_KERNELS)
 __attribute__((target("avx2,fma"))) static void cuePhaseGroupRowAvx2(const uchar* const* rows, const StepWeights& w,
-                                                                     int n, float* phase, uchar* maxIO) {
+                                                                     int n, float* phase, uchar* maxIO, float* ampSq) {
     switch (w.size()) {
 #define SL_CASE(N) \
-    case N: return phaseGroupAvx2N<N>(rows, w, n, phase, nullptr, nullptr, maxIO, true);
+    case N: return phaseGroupAvx2N<N>(rows, w, n, phase, ampSq, nullptr, maxIO, true);
         SL_PHASE_GROUP_SIZES(SL_CASE)
 #undef SL_CASE
-        default: return phaseGroupRowBody(rows, w, n, phase, nullptr, nullptr, maxIO);
+        default:
+            phaseGroupRowBody(rows, w, n, phase, ampSq, nullptr, maxIO);
+            if (ampSq)
+                for (int i = 0; i < n; ++i) ampSq[i] *= ampSq[i];
     }
 }
 #endif
 SL_SIMD_INLINE void cuePhaseGroupRowBody(const uchar* const* rows, const StepWeights& w, int n, float* phase,
-                                         uchar* maxIO) {
-    phaseGroupRowBody(rows, w, n, phase, nullptr, nullptr, maxIO);
+                                         uchar* maxIO, float* ampSq) {
+    phaseGroupRowBody(rows, w, n, phase, ampSq, nullptr, maxIO);
+    if (ampSq)
+        for (int i = 0; i < n; ++i) ampSq[i] *= ampSq[i];
 }
 SL_SIMD_DISPATCH_HAND_AVX2(void, cuePhaseGroupRow,
-                           (const uchar* const* rows, const StepWeights& w, int n, float* phase, uchar* maxInOut),
-                           (rows, w, n, phase, maxInOut))
+                           (const uchar* const* rows, const StepWeights& w, int n, float* phase, uchar* maxInOut,
+                            float* ampSq),
+                           (rows, w, n, phase, maxInOut, ampSq))
 
 template <bool kUnwrap>
 SL_SIMD_INLINE void unwrapFinishRowT(const float* __restrict phase, const float* __restrict coarse,

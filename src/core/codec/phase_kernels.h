@@ -84,7 +84,9 @@ void phaseGroupRow(const uchar* const* rows, const StepWeights& w, int n, float*
 // the error stays below 5e-3 rad (3.8e-3 measured; the AVX2 build uses the coarse atan2, a
 // third cheaper, the others the exact one). A cue of ratio R to the next group moves that
 // group's consistency test by at most R·8e-4 periods of its quarter-period margin.
-void cuePhaseGroupRow(const uchar* const* rows, const StepWeights& w, int n, float* phase, uchar* maxInOut);
+// ampSq (optional) gets the squared amplitude B² (no square root: it is only compared).
+void cuePhaseGroupRow(const uchar* const* rows, const StepWeights& w, int n, float* phase, uchar* maxInOut,
+                      float* ampSq = nullptr);
 
 // The end of a temporal chain in one pass: unwrapRow of `phase` (period `period`, 0 ≤ k ≤ maxK)
 // against `coarse` (null: no unwrapping, coord = phase·period/2π), then mask &= amp > minAmp, maxSample < 255 and coord < length − 0.5

@@ -1,5 +1,7 @@
 #include "core/codec/phase_shift_heterodyne.h"
 
+#include <algorithm>
+
 #include "core/codec/avx2_math.h"
 #include "core/codec/phase_chain.h"
 #include "core/error.h"
@@ -89,24 +91,34 @@ SL_SIMD_INLINE float residualStat(float u, float p2, float p3, float B, float w2
     r3 -= tp * kernels::roundNearest(r3 * inv);
     return B * B * (r2 * r2 + r3 * r3);
 }
-// mask &= q < offset + slope·A + fixedErr·B² on one row.
+// The amplitude test (see decodeAxis): with b1 = B², b2, b3 the groups' squared amplitudes and
+// lim0 = offset + slope·A, min(b) + noiseW·lim0 ≥ ratio2·max(b).
+SL_SIMD_INLINE bool amplitudesAgree(float b1, float b2, float b3, float lim0, float ratio2, float noiseW) {
+    const float lo = std::min(b1, std::min(b2, b3)), hi = std::max(b1, std::max(b2, b3));
+    return lo + noiseW * lim0 >= ratio2 * hi;
+}
+// mask &= q < offset + slope·A + fixedErr·B² and the amplitude test, on one row.
 SL_SIMD_INLINE void residualMaskRowBody(const float* __restrict coord, const float* __restrict p2,
                                         const float* __restrict p3, const float* __restrict B,
-                                        const float* __restrict A, float offset, float slope, float w2,
-                                        float w3, float fixedErr, int n, uchar* __restrict mask) {
+                                        const float* __restrict A, const float* __restrict b2,
+                                        const float* __restrict b3, float offset, float slope, float w2, float w3,
+                                        float fixedErr, float ratio2, float noiseW, int n, uchar* __restrict mask) {
     for (int i = 0; i < n; ++i) {
-        const float lim = offset + slope * A[i] + fixedErr * B[i] * B[i];
-        const bool ok = residualStat(coord[i], p2[i], p3[i], B[i], w2, w3) < lim;
+        const float lim0 = offset + slope * A[i], bb = B[i] * B[i];
+        const bool ok = residualStat(coord[i], p2[i], p3[i], B[i], w2, w3) < lim0 + fixedErr * bb &&
+                        amplitudesAgree(bb, b2[i], b3[i], lim0, ratio2, noiseW);
         mask[i] = ok ? mask[i] : 0;
     }
 }
 #if defined(SL_HAVE_AVX2_KERNELS)
 // residualMaskRowBody in AVX2, 32 pixels per step.
 __attribute__((target("avx2,fma"))) void residualMaskRowAvx2(const float* coord, const float* p2, const float* p3,
-                                                            const float* B, const float* A, float offset,
-                                                            float slope, float w2, float w3, float fixedErr, int n,
-                                                            uchar* mask) {
+                                                            const float* B, const float* A, const float* b2in,
+                                                            const float* b3in, float offset, float slope, float w2,
+                                                            float w3, float fixedErr, float ratio2, float noiseW,
+                                                            int n, uchar* mask) {
     const __m256 vw2 = _mm256_set1_ps(w2), vw3 = _mm256_set1_ps(w3), vfl = _mm256_set1_ps(fixedErr);
+    const __m256 vr2 = _mm256_set1_ps(ratio2), vnw = _mm256_set1_ps(noiseW);
     const __m256 off = _mm256_set1_ps(offset), sl = _mm256_set1_ps(slope);
     const __m256 tp = _mm256_set1_ps(kernels::kTwoPi), inv = _mm256_set1_ps(1.0f / kernels::kTwoPi);
     constexpr int R = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
@@ -123,19 +135,25 @@ __attribute__((target("avx2,fma"))) void residualMaskRowAvx2(const float* coord,
             r3 = _mm256_fnmadd_ps(tp, _mm256_round_ps(_mm256_mul_ps(r3, inv), R), r3);
             const __m256 b2 = _mm256_mul_ps(b, b);
             const __m256 q = _mm256_mul_ps(b2, _mm256_fmadd_ps(r2, r2, _mm256_mul_ps(r3, r3)));
-            const __m256 lim = _mm256_fmadd_ps(vfl, b2, _mm256_fmadd_ps(sl, _mm256_loadu_ps(A + o), off));
-            ok[j] = _mm256_cmp_ps(q, lim, _CMP_LT_OQ);
+            const __m256 lim0 = _mm256_fmadd_ps(sl, _mm256_loadu_ps(A + o), off);
+            const __m256 lim = _mm256_fmadd_ps(vfl, b2, lim0);
+            const __m256 c2 = _mm256_loadu_ps(b2in + o), c3 = _mm256_loadu_ps(b3in + o);
+            const __m256 lo = _mm256_min_ps(b2, _mm256_min_ps(c2, c3)), hi = _mm256_max_ps(b2, _mm256_max_ps(c2, c3));
+            const __m256 agree = _mm256_cmp_ps(_mm256_fmadd_ps(vnw, lim0, lo), _mm256_mul_ps(vr2, hi), _CMP_GE_OQ);
+            ok[j] = _mm256_and_ps(_mm256_cmp_ps(q, lim, _CMP_LT_OQ), agree);
         }
         avx2::andMask32(mask + i, ok);
     }
-    if (i < n) residualMaskRowBody(coord + i, p2 + i, p3 + i, B + i, A + i, offset, slope, w2, w3, fixedErr, n - i,
-                                   mask + i);
+    if (i < n)
+        residualMaskRowBody(coord + i, p2 + i, p3 + i, B + i, A + i, b2in + i, b3in + i, offset, slope, w2, w3,
+                            fixedErr, ratio2, noiseW, n - i, mask + i);
 }
 #endif
 SL_SIMD_DISPATCH_HAND_AVX2(void, residualMaskRow,
                  (const float* coord, const float* p2, const float* p3, const float* B, const float* A,
-                  float offset, float slope, float w2, float w3, float fixedErr, int n, uchar* mask),
-                 (coord, p2, p3, B, A, offset, slope, w2, w3, fixedErr, n, mask))
+                  const float* b2, const float* b3, float offset, float slope, float w2, float w3, float fixedErr,
+                  float ratio2, float noiseW, int n, uchar* mask),
+                 (coord, p2, p3, B, A, b2, b3, offset, slope, w2, w3, fixedErr, ratio2, noiseW, n, mask))
 }  // namespace
 
 PhaseShiftHeterodyneEncoder::PhaseShiftHeterodyneEncoder(const CodecParams& p, PhaseShiftHeterodyneOptions o)
@@ -164,15 +182,17 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
     const int beat12 = per[0] - per[1];
     const float L = static_cast<float>(a.length);
     const float w2 = kernels::kTwoPi * per[1] / L, w3 = kernels::kTwoPi * per[2] / L;
-    // Per-stripe scratch: the three phases, the finest group's amplitude B and mean A.
+    // Per-stripe scratch: the three phases, the finest group's amplitude B and mean A, and the
+    // other groups' squared amplitudes.
     struct Scratch {
         kernels::RowScratch s;
-        float *B, *A, *coarse, *ph[3];
+        float *B, *A, *coarse, *ph[3], *b2[3];
         std::vector<uchar> mx;
         std::vector<const uchar*> rows;
-        Scratch(int n, int N) : s(6, n), mx(n), rows(N) {
+        Scratch(int n, int N) : s(8, n), mx(n), rows(N) {
             B = s.row(0), A = s.row(1), coarse = s.row(2);
             for (int g = 0; g < 3; ++g) ph[g] = s.row(3 + g);
+            b2[0] = nullptr, b2[1] = s.row(6), b2[2] = s.row(7);
         }
     };
     // One row up to the residual test.
@@ -187,7 +207,7 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
             if (g == 0)
                 kernels::phaseGroupRow(r.rows.data(), w, n, r.ph[g], r.B, r.A, r.mx.data());
             else
-                kernels::cuePhaseGroupRow(r.rows.data(), w, n, r.ph[g], r.mx.data());
+                kernels::cuePhaseGroupRow(r.rows.data(), w, n, r.ph[g], r.mx.data(), r.b2[g]);
         }
         coarseRow(r.ph[0], r.ph[1], r.ph[2], L, beat12, n, r.coarse, m);
         kernels::unwrapFinishRow(r.ph[0], r.coarse, L / per[0], per[0] - 1, r.B, 10.0f, 1.0f, r.mx.data(), L, n,
@@ -217,13 +237,27 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
     }
     const kernels::NoiseLimitByMean limit = kernels::NoiseLimitByMean::fromSample(sample, 13.3);
     const float fixedErr = 2 * 0.015f * 0.015f;
+    // Amplitude test. One surface shows the three periods (within 20 % of each other) with
+    // nearly the same modulation: a lens blur of σ px passes period p with exp(−2π²σ²/p²), so
+    // even σ = 4 px (the finest fringe's contrast down to 40 %) keeps the ratio of the weakest
+    // group's amplitude to the strongest one above 0.75. A pixel that mixes two surfaces (a
+    // blurred depth edge, a fold whose side is seen at grazing angle) sums phasors whose phase
+    // differences grow with the frequency, so its groups' amplitudes disagree, and its phases
+    // can fall on one of the heterodyne code's near-aliases (1042 px on a 1280 px screen moves
+    // the three phases by only 0.02, 0.10 and 0.03 cycles), which the residual test cannot
+    // reject where B is small. The test: B_min² + noiseW·lim0 ≥ 0.7²·B_max², lim0 being the
+    // residual limit without its fixed part, 13.3 × 0.69σ² = 9.2σ² for grey-level noise σ (the
+    // median of σ²/2·χ²₂): noiseW·lim0 = 20σ² keeps a clean pixel at the amplitude threshold
+    // (B = 10, σ = 1.5) beyond three standard deviations of both amplitudes.
+    const float ratio2 = 0.7f * 0.7f, noiseW = 20.0f / 9.2f;
     kernels::forRows(size.height, [&](int r0, int r1) {
         Scratch r(n, N);
         for (int y = r0; y < r1; ++y) {
             uchar* m = out.mask.ptr<uchar>(y);
             float* coord = out.coord.ptr<float>(y);
             decodeRow(r, y, coord, m, out.shading.ptr<uchar>(y));
-            residualMaskRow(coord, r.ph[1], r.ph[2], r.B, r.A, limit.offset, limit.slope, w2, w3, fixedErr, n, m);
+            residualMaskRow(coord, r.ph[1], r.ph[2], r.B, r.A, r.b2[1], r.b2[2], limit.offset, limit.slope, w2, w3,
+                            fixedErr, ratio2, noiseW, n, m);
         }
     });
     return out;
