@@ -93,7 +93,8 @@ TEST(SimdLevels, FusedPhaseGroupMatchesTheReferenceAtEveryLevel) {
 }
 
 // The cue variant: the same frames, the phase within its documented 5e-3 rad at every level
-// (the AVX2 build takes the coarse atan2), and the same saturation record.
+// (the AVX2 build takes the coarse atan2), the same saturation record, and its optional squared
+// amplitude equal to the square of phaseGroupRow's B (relative 1e-5), with or without it.
 TEST(SimdLevels, CuePhaseGroupIsWithinItsBoundAtEveryLevel) {
     LevelGuard g;
     const int n = 1001;
@@ -107,18 +108,24 @@ TEST(SimdLevels, CuePhaseGroupIsWithinItsBoundAtEveryLevel) {
         for (int k = 0; k < N; ++k) rows[k] = f[k].data();
         for (simd::Level level : levels()) {
             simd::setMaxLevel(level);
-            std::vector<float> fine(n), cue(n);
-            std::vector<uchar> mxFine(n, 0), mxCue(n, 0);
-            kernels::phaseGroupRow(rows.data(), w, n, fine.data(), nullptr, nullptr, mxFine.data());
+            std::vector<float> fine(n), amp(n), cue(n), cue2(n), ampSq(n, -1.f);
+            std::vector<uchar> mxFine(n, 0), mxCue(n, 0), mxCue2(n, 0);
+            kernels::phaseGroupRow(rows.data(), w, n, fine.data(), amp.data(), nullptr, mxFine.data());
             kernels::cuePhaseGroupRow(rows.data(), w, n, cue.data(), mxCue.data());
-            double worst = 0;
+            kernels::cuePhaseGroupRow(rows.data(), w, n, cue2.data(), mxCue2.data(), ampSq.data());
+            double worst = 0, worstAmpSq = 0;
             for (int i = 0; i < n; ++i) {
                 const double d = std::abs(double(cue[i]) - fine[i]);
                 worst = std::max(worst, std::min(d, 2 * CV_PI - d));
                 EXPECT_TRUE(cue[i] >= 0.f && cue[i] < kernels::kTwoPi) << i;
+                const double b2 = double(amp[i]) * amp[i];
+                worstAmpSq = std::max(worstAmpSq, std::abs(ampSq[i] - b2) / b2);
             }
             EXPECT_LT(worst, 5e-3) << N << " steps, " << simd::levelName(level);
+            EXPECT_LT(worstAmpSq, 1e-5) << N << " steps, " << simd::levelName(level);
+            EXPECT_EQ(cue2, cue) << N << " steps, " << simd::levelName(level);
             EXPECT_EQ(mxCue, mxFine) << N << " steps, " << simd::levelName(level);
+            EXPECT_EQ(mxCue2, mxFine) << N << " steps, " << simd::levelName(level);
         }
     }
 }
