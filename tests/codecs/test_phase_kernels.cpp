@@ -1,4 +1,5 @@
 // Unit tests of the shared per-pixel kernels (core/codec/phase_kernels.h).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -201,6 +202,48 @@ TEST(PhaseKernels, ChainConsistencyMeasuresProjectorGamma) {
     // A bend of 2.2 that no sample can show: constant frames, and a sample of 150 pixels.
     EXPECT_EQ(gammaFromChainConsistency(sample(2.2, 3000, true), period, bent), 1.0);
     EXPECT_EQ(gammaFromChainConsistency(sample(2.2, 150, false), period, bent), 1.0);
+}
+
+// The wrap guard of one-period codes on a synthetic sequence: every row sees the whole axis
+// (L = 1000 px) as a ramp, with an amplitude B that varies from 8 to 200 across the rows and a
+// coordinate noise of K/B px (K = 300, i.e. 1.5 px at B = 200 and 37.5 px at B = 8), taken
+// modulo L like a decoded phase. The guard must measure K from the data, mask every pixel that
+// noise carried across the wrap, and keep the pixels farther than 4σ_c + 3σ_c from it.
+TEST(PhaseKernels, WrapGuardMeasuresTheNoiseAndMasksAcrossTheWrap) {
+    const int w = 1000, h = 400;
+    const float L = 1000.f, K = 300.f;
+    cv::Mat coord(h, w, CV_32F), truth(h, w, CV_32F), B(h, w, CV_32F), amp(h, w, CV_8U),
+        mask(h, w, CV_8U, cv::Scalar(255));
+    cv::RNG rng(11);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            // B on whole grey levels, as the 8-bit amplitude map holds it.
+            const float b = std::round(8.f + 192.f * y / (h - 1)), t = x + 0.5f;
+            amp.at<uchar>(y, x) = static_cast<uchar>(b);
+            float c = t + static_cast<float>(rng.gaussian(K / b));
+            c -= L * std::floor(c / L);
+            coord.at<float>(y, x) = c, truth.at<float>(y, x) = t, B.at<float>(y, x) = b;
+        }
+    const double k = measureWrapNoise(h, w, L, [&](int y, float* c, uchar* m, uchar* a) {
+        std::copy_n(coord.ptr<float>(y), w, c);
+        std::copy_n(mask.ptr<uchar>(y), w, m);
+        std::copy_n(amp.ptr<uchar>(y), w, a);
+    });
+    for (int y = 0; y < h; ++y) maskWrapRow(coord.ptr<float>(y), amp.ptr<uchar>(y), L, k, w, mask.ptr<uchar>(y));
+    EXPECT_NEAR(k, K, 0.1 * K);
+    long flipped = 0, flippedKept = 0, far = 0, farMasked = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const float t = truth.at<float>(y, x), c = coord.at<float>(y, x), sigma = K / B.at<float>(y, x);
+            const bool kept = mask.at<uchar>(y, x) != 0;
+            if (std::fabs(c - t) > L / 2) flipped += 1, flippedKept += kept;
+            if (std::min(t, L - t) > 7 * sigma && std::min(t, L - t) < L / 4) far += 1, farMasked += !kept;
+        }
+    std::printf("[ wrap guard ] K %.1f (true %.1f), %ld pixels across the wrap, %ld kept; %ld of %ld far ones masked\n",
+                k, double(K), flipped, flippedKept, farMasked, far);
+    EXPECT_GT(flipped, 1000);
+    EXPECT_EQ(flippedKept, 0);
+    EXPECT_LT(farMasked, far / 1000 + 1);
 }
 
 }  // namespace

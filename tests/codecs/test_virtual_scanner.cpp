@@ -128,12 +128,15 @@ INSTANTIATE_TEST_SUITE_P(Codecs, VirtualScannerAccuracy, ::testing::ValuesIn(cas
 // may decode any coordinate its footprint sees, but nothing else: a valid pixel must decode
 // within the range of the true coordinate over its 7×7 neighbourhood, or be masked. Counted are
 // the pixels outside that range by more than a quarter of the finest period (at least 4 px),
-// which is what a wrong period or a near-alias of a multi-frequency code makes. This is the
-// multi-period codecs' test (their mixed phases can unwrap to a wrong period). Measured, of
-// 0.66–0.85 M valid pixels: 0 for PhaseShift2x3, NStep, Modulated, N, GrayCodeInverse and
-// GrayCodePhaseShift; PhaseShiftHeterodyne 51 (190 before its amplitude test), PhaseShiftMicro
-// 179 (worst 145 px: its candidates are scored on the same blurred mixture), PhaseShift3Unwrap
-// 1. Without the blur all of them are at 0 (Micro 1).
+// which is what a wrong period, a near-alias of a multi-frequency code or the wrap of a
+// one-period code makes. Measured, of 0.66–0.87 M valid pixels: 0 for PhaseShift2x3, NStep,
+// Modulated, N, GrayCodeInverse, GrayCodePhaseShift, PhaseShift3, PhaseShift4, FastWrap and
+// 2p1 (the one-period codes had 62–2400 pixels a whole screen off, at the screen's edges, before
+// kernels::measureWrapNoise, with or without the blur); PhaseShiftHeterodyne 51 (190 before
+// its amplitude test), PhaseShiftMicro 179 (worst 145 px: its candidates are scored on the
+// same blurred mixture), FastRatio 3 (a noisy ramp), PhaseShift3Unwrap 1. Without the blur all
+// of them are at 0 (Micro 1). Not listed: GrayCode (spec-exact; 76 through this blur, whose
+// finest planes it cannot resolve) and PhaseShiftDescatter (its single-axis acos branch).
 class DefocusedScene : public ::testing::TestWithParam<std::string> {};
 
 struct DefocusRig {
@@ -202,7 +205,8 @@ TEST_P(DefocusedScene, BlurredEdgesDecodeWithinTheirFootprintOrAreMasked) {
 std::vector<std::string> defocusCases() {
     return {"PhaseShift2x3",       "PhaseShift3Unwrap",  "PhaseShiftNStep",      "PhaseShiftModulated",
             "PhaseShiftMicro",     "GrayCodeInverse",    "GrayCodePhaseShift",   "PhaseShiftHeterodyne",
-            "PhaseShiftN"};
+            "PhaseShiftN",         "PhaseShift3",        "PhaseShift4",          "PhaseShift3FastWrap",
+            "PhaseShift2p1",       "FastRatio"};
 }
 
 INSTANTIATE_TEST_SUITE_P(Codecs, DefocusedScene, ::testing::ValuesIn(defocusCases()),

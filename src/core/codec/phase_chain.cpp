@@ -90,47 +90,69 @@ AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& 
     const int step = std::max(2, static_cast<int>(std::sqrt(size.area() / 1500.0)));
     const int slots = (size.height + step - 1) / step;
     std::vector<kernels::ChainSample> sampled(measure ? slots : 0);  // per sampled row
+    // One row of the chain into coordOut, mask and shadingOut (scratch: four rows, the
+    // saturation record, the frame row pointers).
+    struct RowState {
+        kernels::RowScratch s;
+        std::vector<uchar> maxAll;  // without the saturation test it stays 0 and never masks
+        std::vector<const uchar*> rows;
+        explicit RowState(int n) : s(4, n), maxAll(n, 0) {}
+    };
+    auto decodeRow = [&](int y, const kernels::GammaPhaseCorrection* corr, RowState& st, float* coordOut,
+                         uchar* mask, uchar* shadingOut) {
+        float *phase = st.s.row(0), *amp = st.s.row(1), *coord = st.s.row(2), *tmp = st.s.row(3);
+        std::vector<uchar>& maxAll = st.maxAll;
+        std::vector<const uchar*>& rows = st.rows;
+        std::fill(mask, mask + n, uchar(255));
+        if (opt.maskSaturated) std::fill(maxAll.begin(), maxAll.end(), uchar(0));
+        for (int g = 0; g < G; ++g) {
+            const PhaseGroup& grp = groups[g];
+            rows.resize(grp.weights.size());
+            for (int k = 0; k < grp.weights.size(); ++k)
+                rows[k] = frames[grp.firstFrame + k].ptr<uchar>(y);
+            uchar* mx = opt.maskSaturated ? maxAll.data() : nullptr;
+            // A cue's phase only picks the next period: the cheaper atan2 is enough,
+            // except where the γ table bends it (and would stretch its error).
+            if (g < G - 1 && g != shadingGroup && !(corr && bent[g]))
+                kernels::cuePhaseGroupRow(rows.data(), grp.weights, n, phase, mx);
+            else
+                kernels::phaseGroupRow(rows.data(), grp.weights, n, phase,
+                                       g == shadingGroup ? amp : nullptr, nullptr, mx);
+            if (corr && bent[g]) corr->apply(phase, n);
+            const float p = static_cast<float>(grp.period);
+            const int maxK = static_cast<int>(std::ceil(axis.length / grp.period)) - 1;
+            if (g == G - 1) {
+                // Unwrap (unless the chain is a single group), mask and shade in one pass.
+                kernels::unwrapFinishRow(phase, g > 0 ? coord : nullptr, p, maxK, amp, opt.minAmplitude,
+                                         opt.shadingScale, maxAll.data(), L, n, coordOut, mask, shadingOut);
+            } else if (g == 0) {
+                const float scale = p / kernels::kTwoPi;
+                for (int i = 0; i < n; ++i) coord[i] = phase[i] * scale;
+            } else {
+                kernels::unwrapRow(phase, coord, p, maxK, n, tmp, mask);
+                std::swap(coord, tmp);
+            }
+        }
+    };
+    // A one-period chain's wrap guard: the noise constant from every 16th row decoded ahead,
+    // then each row's test while it is in the cache (kernels::measureWrapNoise).
+    const bool guard = opt.wrapGuard && G == 1 && std::abs(groups[0].period - axis.length) < 1e-6 * axis.length;
+    double wrapK = 0;
+    if (guard) {
+        RowState st(n);
+        wrapK = kernels::measureWrapNoise(size.height, n, L, [&](int y, float* c, uchar* m, uchar* sh) {
+            decodeRow(y, nullptr, st, c, m, sh);
+        });
+    }
     auto run = [&](const kernels::GammaPhaseCorrection* corr) {
         kernels::forRows(size.height, [&](int r0, int r1) {
-            kernels::RowScratch s(4, n);
-            float *phase = s.row(0), *amp = s.row(1), *coord = s.row(2), *tmp = s.row(3);
-            // Without the saturation test the record stays 0 and never masks.
-            std::vector<uchar> maxAll(n, 0);
-            std::vector<const uchar*> rows;
+            RowState st(n);
             for (int y = r0; y < r1; ++y) {
                 const bool sampleRow = !corr && measure && y % step == step / 2;
-                uchar* mask = out.mask.ptr<uchar>(y);
-                std::fill(mask, mask + n, uchar(255));
-                if (opt.maskSaturated) std::fill(maxAll.begin(), maxAll.end(), uchar(0));
-                for (int g = 0; g < G; ++g) {
-                    const PhaseGroup& grp = groups[g];
-                    rows.resize(grp.weights.size());
-                    for (int k = 0; k < grp.weights.size(); ++k)
-                        rows[k] = frames[grp.firstFrame + k].ptr<uchar>(y);
-                    uchar* mx = opt.maskSaturated ? maxAll.data() : nullptr;
-                    // A cue's phase only picks the next period: the cheaper atan2 is enough,
-                    // except where the γ table bends it (and would stretch its error).
-                    if (g < G - 1 && g != shadingGroup && !(corr && bent[g]))
-                        kernels::cuePhaseGroupRow(rows.data(), grp.weights, n, phase, mx);
-                    else
-                        kernels::phaseGroupRow(rows.data(), grp.weights, n, phase,
-                                               g == shadingGroup ? amp : nullptr, nullptr, mx);
-                    if (corr && bent[g]) corr->apply(phase, n);
-                    const float p = static_cast<float>(grp.period);
-                    const int maxK = static_cast<int>(std::ceil(axis.length / grp.period)) - 1;
-                    if (g == G - 1) {
-                        // Unwrap (unless the chain is a single group), mask and shade in one pass.
-                        kernels::unwrapFinishRow(phase, g > 0 ? coord : nullptr, p, maxK, amp, opt.minAmplitude,
-                                                 opt.shadingScale, maxAll.data(), L, n, out.coord.ptr<float>(y),
-                                                 mask, out.shading.ptr<uchar>(y));
-                    } else if (g == 0) {
-                        const float scale = p / kernels::kTwoPi;
-                        for (int i = 0; i < n; ++i) coord[i] = phase[i] * scale;
-                    } else {
-                        kernels::unwrapRow(phase, coord, p, maxK, n, tmp, mask);
-                        std::swap(coord, tmp);
-                    }
-                }
+                float* c = out.coord.ptr<float>(y);
+                uchar *m = out.mask.ptr<uchar>(y), *sh = out.shading.ptr<uchar>(y);
+                decodeRow(y, corr, st, c, m, sh);
+                if (guard) kernels::maskWrapRow(c, sh, L, wrapK, n, m);
                 if (sampleRow)
                     sampleChainRow(frames, groups, shadingGroup, opt.minAmplitude, y, step, n, sampled[y / step]);
             }

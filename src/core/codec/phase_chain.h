@@ -27,6 +27,10 @@ struct PhaseChainOptions {
     // 3-step groups' phases (kernels::gammaFromChainConsistency; chains of two or more groups
     // with a 3-step group). A linear projector costs one probe on a ~1500-pixel sample.
     bool correctGamma = true;
+    // A one-period chain (a single group whose period is the axis): mask the pixels that noise
+    // could carry across the phase's wrap, which would decode a whole axis away
+    // (kernels::measureWrapNoise; the shading must be proportional to B).
+    bool wrapGuard = false;
 };
 
 AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& coarseToFine,

@@ -684,6 +684,75 @@ NoiseLimitByMean NoiseLimitByMean::fromSample(const std::vector<std::pair<float,
     return t;
 }
 
+namespace {
+// maskWrapRow: mask &= !(min(c, L − c) < reach and < zK / amp), float-only selects
+// so that every build vectorises it.
+SL_SIMD_INLINE void wrapMaskRowBody(const float* __restrict c, const uchar* __restrict amp, float L, float reach,
+                                    float zK, int n, uchar* __restrict m) {
+    for (int x = 0; x < n; ++x) {
+        const float u = c[x], d = u < L - u ? u : L - u, a = amp[x], fm = m[x];
+        const bool ambiguous = (d < reach) & (d * a < zK);
+        m[x] = static_cast<uchar>(ambiguous ? 0.f : fm);
+    }
+}
+#if defined(SL_HAVE_AVX2_KERNELS)
+// wrapMaskRowBody in AVX2: most pixels lie farther than `reach` from the wrap, so each block of
+// 16 is first tested on its coordinates alone and skipped when none is near.
+__attribute__((target("avx2,fma"))) static void wrapMaskRowAvx2(const float* c, const uchar* amp, float L,
+                                                                float reach, float zK, int n, uchar* m) {
+    const __m256 vL = _mm256_set1_ps(L), vr = _mm256_set1_ps(reach), vz = _mm256_set1_ps(zK);
+    int x = 0;
+    for (; x + 16 <= n; x += 16) {
+        __m256 d[2], nearMask[2];
+        for (int j = 0; j < 2; ++j) {
+            const __m256 u = _mm256_loadu_ps(c + x + 8 * j);
+            d[j] = _mm256_min_ps(u, _mm256_sub_ps(vL, u));
+            nearMask[j] = _mm256_cmp_ps(d[j], vr, _CMP_LT_OQ);
+        }
+        if (_mm256_movemask_ps(_mm256_or_ps(nearMask[0], nearMask[1])) == 0) continue;
+        for (int j = 0; j < 2; ++j) {
+            const __m256 a = avx2::load8(amp + x + 8 * j);
+            const __m256 amb = _mm256_and_ps(nearMask[j], _mm256_cmp_ps(_mm256_mul_ps(d[j], a), vz, _CMP_LT_OQ));
+            const __m256i ai = _mm256_castps_si256(amb);
+            const __m128i w = _mm_packs_epi32(_mm256_castsi256_si128(ai), _mm256_extracti128_si256(ai, 1));
+            __m128i* mp = reinterpret_cast<__m128i*>(m + x + 8 * j);
+            _mm_storel_epi64(mp, _mm_andnot_si128(_mm_packs_epi16(w, w), _mm_loadl_epi64(mp)));
+        }
+    }
+    if (x < n) wrapMaskRowBody(c + x, amp + x, L, reach, zK, n - x, m + x);
+}
+#endif
+SL_SIMD_DISPATCH_HAND_AVX2(void, wrapMaskRow,
+                           (const float* c, const uchar* amp, float L, float reach, float zK, int n, uchar* m),
+                           (c, amp, L, reach, zK, n, m))
+}  // namespace
+
+double measureWrapNoise(int rows, int cols, float length,
+                        const std::function<void(int, float*, uchar*, uchar*)>& decodeRow) {
+    const int w = cols;
+    const float L = length, halfL = 0.5f * length;
+    // The wrapped difference, in [−L/2, L/2].
+    auto wrapped = [&](float d) { return d > halfL ? d - L : (d < -halfL ? d + L : d); };
+    std::vector<float> c(w), v, vSat;
+    std::vector<uchar> m(w), a(w);
+    for (int y = 8; y < rows; y += 16) {
+        decodeRow(y, c.data(), m.data(), a.data());
+        for (int x = 1; x + 1 < w; x += 8) {
+            if (!(m[x - 1] && m[x] && m[x + 1]) || a[x] == 0) continue;
+            const float d2 = std::fabs(wrapped(c[x + 1] - c[x]) - wrapped(c[x] - c[x - 1])) * a[x];
+            (a[x] < 255 ? v : vSat).push_back(d2);
+        }
+    }
+    if (v.size() < 100) v.insert(v.end(), vSat.begin(), vSat.end());
+    if (v.size() < 100) return 0.0;
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2] / (0.6745 * std::sqrt(6.0));
+}
+
+void maskWrapRow(const float* coord, const uchar* amp, float length, double K, int n, uchar* mask) {
+    if (K > 0) wrapMaskRow(coord, amp, length, 0.25f * length, static_cast<float>(4.0 * K), n, mask);
+}
+
 void forRows(int rows, const std::function<void(int, int)>& fn) {
     const int stripes = std::max(1, std::min(cv::getNumThreads() * 4, rows / 16));
     cv::parallel_for_(cv::Range(0, stripes), [&](const cv::Range& r) {

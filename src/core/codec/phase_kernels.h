@@ -107,6 +107,24 @@ void unwrapRow(const float* phase, const float* coarse, float period, int maxK, 
 // mask &= (coord < L − 0.5).
 void maskEdgeRow(const float* coord, float length, int n, uchar* mask);
 
+// The wrap guard of a one-period code. Its phase is periodic over the whole axis, so column 0
+// and column L share a phase: where noise carries a pixel's phase across that point it decodes
+// a whole axis away (a pixel seeing column L − 3 decodes near 0). With B a pixel's amplitude
+// and σ_c its coordinate noise, σ_c·B = K is the same for every pixel of a sequence (grey-level
+// noise times the code's gain), and measureWrapNoise measures it from the sequence itself: on
+// every 16th row, decoded ahead by `decodeRow(y, coord, mask, amp)` (amp: a CV_8U value
+// proportional to B, such as a codec's shading; any fixed scale, it cancels), the second
+// difference of the coordinate (every 8th pixel whose row neighbours are valid, the difference
+// taken modulo L) is 6σ_c² in variance where the surface is smooth, so
+// K = median(|d2|·amp) / (0.6745·√6), robust to edges. The noise is measured on unsaturated
+// pixels (all of them if fewer than 100 are; a saturated value only widens a bright pixel's
+// small margin). Returns 0 when fewer than 100 samples exist: then nothing is masked.
+double measureWrapNoise(int rows, int cols, float length,
+                        const std::function<void(int, float*, uchar*, uchar*)>& decodeRow);
+// One row of the guard: every valid pixel within 4σ_c = 4K/amp of the wrap
+// (min(c, L − c) < 4K/amp, and within L/4) is masked.
+void maskWrapRow(const float* coord, const uchar* amp, float length, double K, int n, uchar* mask);
+
 
 // A limit for a per-pixel consistency statistic whose spread is set by the camera noise, which
 // grows with the pixel's mean level A (shot noise): from a sample of (A, q) over mostly clean

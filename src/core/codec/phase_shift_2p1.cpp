@@ -25,8 +25,10 @@ cv::Mat PhaseShift2p1Encoder::axisPattern(int k, const CodecAxis& a) const {
 }
 
 namespace {
+// amp8 = sat8(B), for the wrap guard.
 SL_SIMD_INLINE void row2p1Body(const uchar* __restrict p1, const uchar* __restrict p2, const uchar* __restrict p3, int n,
-            float delta, float scale, float* __restrict u, uchar* __restrict m, uchar* __restrict sh) {
+            float delta, float scale, float* __restrict u, uchar* __restrict m, uchar* __restrict sh,
+            uchar* __restrict amp8) {
     for (int x = 0; x < n; ++x) {
         const float i3 = p3[x];
         float c = p1[x] - i3, s = p2[x] - i3;
@@ -36,6 +38,7 @@ SL_SIMD_INLINE void row2p1Body(const uchar* __restrict p1, const uchar* __restri
         s -= off;
         const float b = std::sqrt(c * c + s * s);
         u[x] = kernels::atan2p(s, c) * scale;
+        amp8[x] = static_cast<uchar>(b > 255.0f ? 255.0f : b);
         const float sv = 2.0f * i3;
         sh[x] = static_cast<uchar>(sv > 255.0f ? 255.0f : sv);
         // The original required 80 < 2·I3 < 254, which masks everything under ambient light;
@@ -44,7 +47,10 @@ SL_SIMD_INLINE void row2p1Body(const uchar* __restrict p1, const uchar* __restri
         m[x] = ok ? 255 : 0;
     }
 }
-SL_SIMD_DISPATCH(void, row2p1, (const uchar* p1, const uchar* p2, const uchar* p3, int n, float delta, float scale, float* u, uchar* m, uchar* sh), (p1, p2, p3, n, delta, scale, u, m, sh))
+SL_SIMD_DISPATCH(void, row2p1,
+                 (const uchar* p1, const uchar* p2, const uchar* p3, int n, float delta, float scale, float* u,
+                  uchar* m, uchar* sh, uchar* amp8),
+                 (p1, p2, p3, n, delta, scale, u, m, sh, amp8))
 }  // namespace
 
 AxisMaps PhaseShift2p1Decoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
@@ -56,14 +62,25 @@ AxisMaps PhaseShift2p1Decoder::decodeAxis(const cv::Mat* frames, const CodecAxis
     const float scale = a.length / kernels::kTwoPi;
     // Camera offset of the sinusoids = I3 + delta·gain, gain = B/127.5.
     const float delta = static_cast<float>(sinusoidMeanOffset(a.length)) / 127.5f;
+    const int n = size.width;
+    const float L = static_cast<float>(a.length);
+    auto row = [&](int y, float* u, uchar* m, uchar* sh, uchar* amp8) {
+        row2p1(frames[0].ptr<uchar>(y), frames[1].ptr<uchar>(y), frames[2].ptr<uchar>(y), n, delta, scale, u, m, sh,
+               amp8);
+        kernels::maskEdgeRow(u, L, n, m);
+    };
+    // One period: the wrap guard (kernels::measureWrapNoise) on sat8(B).
+    std::vector<uchar> shScratch(n);
+    const double K = kernels::measureWrapNoise(size.height, n, L, [&](int y, float* u, uchar* m, uchar* amp8) {
+        row(y, u, m, shScratch.data(), amp8);
+    });
     kernels::forRows(size.height, [&](int r0, int r1) {
+        std::vector<uchar> amp8(n);
         for (int y = r0; y < r1; ++y) {
-            const uchar *p1 = frames[0].ptr<uchar>(y), *p2 = frames[1].ptr<uchar>(y),
-                        *p3 = frames[2].ptr<uchar>(y);
             float* u = out.coord.ptr<float>(y);
-            uchar *m = out.mask.ptr<uchar>(y), *sh = out.shading.ptr<uchar>(y);
-            row2p1(p1, p2, p3, size.width, delta, scale, u, m, sh);
-            kernels::maskEdgeRow(u, float(a.length), size.width, m);
+            uchar* m = out.mask.ptr<uchar>(y);
+            row(y, u, m, out.shading.ptr<uchar>(y), amp8.data());
+            kernels::maskWrapRow(u, amp8.data(), L, K, n, m);
         }
     });
     return out;

@@ -72,7 +72,8 @@ DecodedMaps PhaseShift3Decoder::decode(const FrameSequence& frames) const {
     int first = 0;
     if (hasHorizontal(dir())) {
         const float W = static_cast<float>(params_.screenCols);
-        pstools::decodePhase3(frames, 0, W, kMinShading, out.up, out.mask, &out.shading);
+        // One period: with the wrap guard (pixels that noise could carry across the phase's wrap).
+        pstools::decodePhase3(frames, 0, W, kMinShading, out.up, out.mask, &out.shading, true);
         maskCoordinateJumps(out.up, W / 8.f, out.mask);
         first = 3;
     }
@@ -80,7 +81,7 @@ DecodedMaps PhaseShift3Decoder::decode(const FrameSequence& frames) const {
         const float H = static_cast<float>(params_.screenRows);
         cv::Mat maskV;
         pstools::decodePhase3(frames, first, H, kMinShading, out.vp, maskV,
-                              first == 0 ? &out.shading : nullptr);
+                              first == 0 ? &out.shading : nullptr, true);
         maskCoordinateJumps(out.vp, H / 8.f, maskV);
         if (out.mask.empty())
             out.mask = maskV;

@@ -25,7 +25,7 @@ namespace {
 // evaluated with the polynomial atan2 (no table, no division by a zero range).
 SL_SIMD_INLINE void fastWrapRowBody(const uchar* __restrict p0, const uchar* __restrict p1, const uchar* __restrict p2,
                                     int n, float length, float* __restrict u, uchar* __restrict m,
-                                    uchar* __restrict sh) {
+                                    uchar* __restrict sh, uchar* __restrict rg) {
     constexpr float third = 2.0943951f;  // 2π/3
     const float scale = length / kernels::kTwoPi;
     for (int x = 0; x < n; ++x) {
@@ -44,6 +44,7 @@ SL_SIMD_INLINE void fastWrapRowBody(const uchar* __restrict p0, const uchar* __r
         const float c = theta * scale;
         u[x] = c;
         sh[x] = static_cast<uchar>(mx);
+        rg[x] = static_cast<uchar>(range);
         m[x] = ((mx > 15) & (mx < 255) & (range > 10) & (c < length - 0.5f)) ? 255 : 0;
     }
 }
@@ -53,7 +54,8 @@ SL_SIMD_INLINE void fastWrapRowBody(const uchar* __restrict p0, const uchar* __r
 // fastWrapRowBody in AVX2: four interleaved 8-pixel blocks per step (avx2::atan2p8n), the
 // sectors as float compare masks, the shading as the byte maximum.
 __attribute__((target("avx2,fma"))) void fastWrapRowAvx2(const uchar* p0, const uchar* p1, const uchar* p2, int n,
-                                                         float length, float* u, uchar* m, uchar* sh) {
+                                                         float length, float* u, uchar* m, uchar* sh,
+                                                         uchar* rg) {
     constexpr float third = 2.0943951f;  // 2π/3
     const __m256 scale = _mm256_set1_ps(length / kernels::kTwoPi), edge = _mm256_set1_ps(length - 0.5f);
     const __m256 twoPi = _mm256_set1_ps(kernels::kTwoPi), sq3 = _mm256_set1_ps(1.7320508f);
@@ -94,7 +96,9 @@ __attribute__((target("avx2,fma"))) void fastWrapRowAvx2(const uchar* p0, const 
             const __m128i b0 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p0 + o));
             const __m128i b1 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p1 + o));
             const __m128i b2 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p2 + o));
-            _mm_storel_epi64(reinterpret_cast<__m128i*>(sh + o), _mm_max_epu8(b0, _mm_max_epu8(b1, b2)));
+            const __m128i hi = _mm_max_epu8(b0, _mm_max_epu8(b1, b2)), lo = _mm_min_epu8(b0, _mm_min_epu8(b1, b2));
+            _mm_storel_epi64(reinterpret_cast<__m128i*>(sh + o), hi);
+            _mm_storel_epi64(reinterpret_cast<__m128i*>(rg + o), _mm_sub_epi8(hi, lo));
             __m256 ok = _mm256_and_ps(_mm256_cmp_ps(mx[j], _mm256_set1_ps(15.f), _CMP_GT_OQ),
                                       _mm256_cmp_ps(mx[j], _mm256_set1_ps(255.f), _CMP_LT_OQ));
             ok = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(range[j], _mm256_set1_ps(10.f), _CMP_GT_OQ),
@@ -102,14 +106,14 @@ __attribute__((target("avx2,fma"))) void fastWrapRowAvx2(const uchar* p0, const 
             avx2::storeMask8(m + o, ok);
         }
     }
-    if (x < n) fastWrapRowBody(p0 + x, p1 + x, p2 + x, n - x, length, u + x, m + x, sh + x);
+    if (x < n) fastWrapRowBody(p0 + x, p1 + x, p2 + x, n - x, length, u + x, m + x, sh + x, rg + x);
 }
 #pragma GCC pop_options
 #endif
 SL_SIMD_DISPATCH_HAND_AVX2(void, fastWrapRow,
                            (const uchar* p0, const uchar* p1, const uchar* p2, int n, float length, float* u,
-                            uchar* m, uchar* sh),
-                           (p0, p1, p2, n, length, u, m, sh))
+                            uchar* m, uchar* sh, uchar* rg),
+                           (p0, p1, p2, n, length, u, m, sh, rg))
 }  // namespace
 
 AxisMaps PhaseShift3FastWrapDecoder::decodeAxis(const cv::Mat* frames, const CodecAxis& a) const {
@@ -118,11 +122,24 @@ AxisMaps PhaseShift3FastWrapDecoder::decodeAxis(const cv::Mat* frames, const Cod
     out.coord.create(size, CV_32F);
     out.mask.create(size, CV_8U);
     out.shading.create(size, CV_8U);
+    const int n = size.width;
+    const float L = static_cast<float>(a.length);
+    // One period: the wrap guard (kernels::measureWrapNoise) on the range of the three samples,
+    // which is proportional to B.
+    std::vector<uchar> shScratch(n);
+    const double K = kernels::measureWrapNoise(size.height, n, L, [&](int y, float* c, uchar* m, uchar* rg) {
+        fastWrapRow(frames[0].ptr<uchar>(y), frames[1].ptr<uchar>(y), frames[2].ptr<uchar>(y), n, L, c, m,
+                    shScratch.data(), rg);
+    });
     kernels::forRows(size.height, [&](int r0, int r1) {
-        for (int y = r0; y < r1; ++y)
-            fastWrapRow(frames[0].ptr<uchar>(y), frames[1].ptr<uchar>(y), frames[2].ptr<uchar>(y), size.width,
-                        static_cast<float>(a.length), out.coord.ptr<float>(y), out.mask.ptr<uchar>(y),
-                        out.shading.ptr<uchar>(y));
+        std::vector<uchar> range(n);
+        for (int y = r0; y < r1; ++y) {
+            float* c = out.coord.ptr<float>(y);
+            uchar* m = out.mask.ptr<uchar>(y);
+            fastWrapRow(frames[0].ptr<uchar>(y), frames[1].ptr<uchar>(y), frames[2].ptr<uchar>(y), n, L, c, m,
+                        out.shading.ptr<uchar>(y), range.data());
+            kernels::maskWrapRow(c, range.data(), L, K, n, m);
+        }
     });
     return out;
 }

@@ -10,6 +10,7 @@ AxisMaps PhaseShift4Decoder::decodeAxis(const cv::Mat* frames, const CodecAxis& 
     PhaseChainOptions o;
     o.shadingScale = 2.0f;  // |F1| = 2B
     o.minAmplitude = 2.0f;
+    o.wrapGuard = true;     // one period (the shading, 2B, is proportional to B)
     return decodePhaseChain(frames, {{0, kernels::StepWeights::uniform(4), double(a.length)}}, a, o);
 }
 

@@ -310,18 +310,27 @@ void decodePhaseCue3(const FrameSequence& frames, int first, const PhaseCue3Para
 }
 
 void decodePhase3(const FrameSequence& frames, int first, float extent, float minShading,
-                  cv::Mat& coord, cv::Mat& mask, cv::Mat* shading) {
+                  cv::Mat& coord, cv::Mat& mask, cv::Mat* shading, bool wrapGuard) {
     CV_Assert(first >= 0 && first + 3 <= static_cast<int>(frames.size()));
     const cv::Size s = frames[first].size();
     cv::Mat scratch;
     shading = allocate(s, coord, mask, shading, scratch);
     const float scale = extent / kTwoPi;
     const cv::Mat* f = &frames[first];
+    const double K = !wrapGuard ? 0.0
+                                : kernels::measureWrapNoise(s.height, s.width, extent, [&](int y, float* c, uchar* m,
+                                                                                           uchar* a) {
+                                      phase3Row(f[0].ptr<uchar>(y), f[1].ptr<uchar>(y), f[2].ptr<uchar>(y), s.width,
+                                                scale, minShading, c, m, a);
+                                  });
     cv::parallel_for_(cv::Range(0, s.height), [&](const cv::Range& r) {
-        for (int y = r.start; y < r.end; ++y)
-            phase3Row(f[0].ptr<uchar>(y), f[1].ptr<uchar>(y), f[2].ptr<uchar>(y), s.width, scale,
-                      minShading, coord.ptr<float>(y), mask.ptr<uchar>(y),
-                      shading->ptr<uchar>(y));
+        for (int y = r.start; y < r.end; ++y) {
+            float* c = coord.ptr<float>(y);
+            uchar *m = mask.ptr<uchar>(y), *sh = shading->ptr<uchar>(y);
+            phase3Row(f[0].ptr<uchar>(y), f[1].ptr<uchar>(y), f[2].ptr<uchar>(y), s.width, scale, minShading, c, m,
+                      sh);
+            kernels::maskWrapRow(c, sh, extent, K, s.width, m);
+        }
     });
 }
 

@@ -64,8 +64,9 @@ void decodePhaseCue3(const FrameSequence& frames, int first, const PhaseCue3Para
                      cv::Mat& coord, cv::Mat& mask, cv::Mat* shading);
 
 // Single 3-step phase (one period over `extent`): coord = phi * extent / 2pi, shading = sat8(3B),
-// mask = 3B > minShading. Parallel over rows.
+// mask = 3B > minShading; with wrapGuard, also masked where noise could carry the phase across
+// its wrap (kernels::measureWrapNoise). Parallel over rows.
 void decodePhase3(const FrameSequence& frames, int first, float extent, float minShading,
-                  cv::Mat& coord, cv::Mat& mask, cv::Mat* shading);
+                  cv::Mat& coord, cv::Mat& mask, cv::Mat* shading, bool wrapGuard = false);
 
 }  // namespace sl::pstools
