@@ -130,6 +130,40 @@ TEST(SimdLevels, CuePhaseGroupIsWithinItsBoundAtEveryLevel) {
     }
 }
 
+// The wrap guard's row at every level against its rule: masked where min(c, L − c) is below
+// both L/4 and 4K/amp, on a row long enough for the vector loop (blocks of 16) and its tail, with
+// coordinates over the whole axis and amplitudes from 0 to 255.
+TEST(SimdLevels, WrapGuardRowFollowsItsRuleAtEveryLevel) {
+    LevelGuard g;
+    const int n = 1013;
+    const float L = 1280.f;
+    const double K = 300.0;
+    cv::RNG rng(5);
+    std::vector<float> c(n);
+    std::vector<uchar> amp(n), in(n);
+    for (int i = 0; i < n; ++i) {
+        // Runs of 40 pixels near one wrap side or the middle, so some blocks are skipped whole.
+        const int zone = (i / 40) % 3;
+        c[i] = zone == 0 ? rng.uniform(0.f, 60.f) : zone == 1 ? rng.uniform(L - 60.f, L) : rng.uniform(0.f, L);
+        amp[i] = static_cast<uchar>(rng.uniform(0, 256));
+        in[i] = rng.uniform(0, 4) ? 255 : 0;
+    }
+    for (simd::Level level : levels()) {
+        simd::setMaxLevel(level);
+        std::vector<uchar> m = in;
+        kernels::maskWrapRow(c.data(), amp.data(), L, K, n, m.data());
+        long wrong = 0, masked = 0;
+        for (int i = 0; i < n; ++i) {
+            const float d = std::min(c[i], L - c[i]);
+            const bool ambiguous = d < 0.25f * L && d * amp[i] < float(4 * K);
+            wrong += m[i] != (ambiguous ? 0 : in[i]);
+            masked += in[i] && !m[i];
+        }
+        EXPECT_EQ(wrong, 0) << simd::levelName(level);
+        EXPECT_GT(masked, 50) << simd::levelName(level);
+    }
+}
+
 // The unwrapping rows at every level against a scalar reference of their rule, on a row long
 // enough for the vector loops and their tails, with coarse estimates on both sides of the
 // quarter-period test and period indices below 0, at 0, at maxK and above it.
