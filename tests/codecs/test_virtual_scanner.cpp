@@ -131,25 +131,21 @@ INSTANTIATE_TEST_SUITE_P(Codecs, VirtualScannerAccuracy, ::testing::ValuesIn(cas
 // which is what a wrong period, a near-alias of a multi-frequency code or the wrap of a
 // one-period code makes. Measured, of 0.66–0.87 M valid pixels: 0 for PhaseShift2x3, NStep,
 // Modulated, N, GrayCodeInverse, GrayCodePhaseShift, PhaseShift3, PhaseShift4, FastWrap and
-// 2p1 (the one-period codes had 62–2400 pixels a whole screen off, at the screen's edges, before
-// kernels::measureWrapNoise, with or without the blur); PhaseShiftHeterodyne 51 (190 before
+// 2p1 (the one-period codes had 770–2399 pixels a whole screen off, at the screen's edges,
+// before kernels::measureWrapNoise; 694–2422 without the blur); PhaseShiftHeterodyne 51 (190 before
 // its amplitude test), PhaseShiftMicro 179 (worst 145 px: its candidates are scored on the
 // same blurred mixture), FastRatio 3 (a noisy ramp), PhaseShift3Unwrap 1. Without the blur all
 // of them are at 0 (Micro 1). Not listed: GrayCode (spec-exact; 76 through this blur, whose
 // finest planes it cannot resolve) and PhaseShiftDescatter (its single-axis acos branch).
 class DefocusedScene : public ::testing::TestWithParam<std::string> {};
 
-struct DefocusRig {
-    sim::VirtualScanner scanner;
-};
-
-DefocusRig& defocusRig() {
-    static DefocusRig* r = [] {
+sim::VirtualScanner& defocusedScanner() {
+    static sim::VirtualScanner* s = [] {
         sim::VirtualRig vr = sim::VirtualRig::loadDefault();
         vr.radiometry.camera.defocusSigmaPx = 1.5;
-        return new DefocusRig{sim::VirtualScanner(std::move(vr), sim::Scene::loadDefault())};
+        return new sim::VirtualScanner(std::move(vr), sim::Scene::loadDefault());
     }();
-    return *r;
+    return *s;
 }
 
 long outsideFootprintBound(const std::string& name) {
@@ -160,15 +156,15 @@ long outsideFootprintBound(const std::string& name) {
 
 TEST_P(DefocusedScene, BlurredEdgesDecodeWithinTheirFootprintOrAreMasked) {
     const std::string name = GetParam();
-    DefocusRig& r = defocusRig();
-    const sim::GroundTruth& gt = r.scanner.groundTruth();
-    const cv::Size screen = r.scanner.projectorSize();
+    sim::VirtualScanner& scanner = defocusedScanner();
+    const sim::GroundTruth& gt = scanner.groundTruth();
+    const cv::Size screen = scanner.projectorSize();
     auto dec = CodecRegistry::instance().createDecoder(name, {screen.width, screen.height, CodecDir::Horizontal});
     if (auto* su = dynamic_cast<PhaseShift3UnwrapDecoder*>(dec.get())) {
         const cv::Point c(gt.mask.cols / 2, gt.mask.rows / 2);
         su->setReference(c, gt.up.at<float>(c), false);
     }
-    const DecodedMaps maps = dec->decode(r.scanner.renderSequence(name, CodecDir::Horizontal));
+    const DecodedMaps maps = dec->decode(scanner.renderSequence(name, CodecDir::Horizontal));
     // The finest period in px (PhaseShiftMicro's ~70 px does not scale with the screen; the
     // core codecs are not in codec_tolerances.h).
     const std::map<std::string, double> core = {{"PhaseShift2x3", screen.width / 16.0},
