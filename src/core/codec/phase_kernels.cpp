@@ -375,8 +375,57 @@ __attribute__((target("avx2,fma"))) static void phaseGroupRowAvx2(const uchar* c
     }
 }
 #pragma GCC pop_options
+
+// The AVX-512 build of both rows: the same kernel in 16-lane vectors (phase_group_simd.inc,
+// four interleaved vectors per step). The compiler's own 512-bit build of the body, with its
+// compare-and-blend atan2 and no interleaving, was slower than the AVX2 kernel on a Zen 5 core.
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma,prefer-vector-width=512")
+#pragma GCC optimize("fp-contract=fast")
+#pragma GCC diagnostic push
+// GCC 12's <avx512fintrin.h> seeds its unmasked forms with a self-initialised "undefined"
+// vector, which -Wmaybe-uninitialized reports wherever they are inlined.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+namespace {
+namespace avx512g {
+constexpr int kW = 16;
+typedef float VF __attribute__((vector_size(64)));
+typedef int32_t VI __attribute__((vector_size(64)));
+inline __attribute__((always_inline)) VI loadU8(const uchar* p) {
+    return (VI)_mm512_cvtepu8_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+}
+inline __attribute__((always_inline)) VF vsqrt(VF v) { return (VF)_mm512_sqrt_ps((__m512)v); }
+#include "core/codec/phase_group_simd.inc"
+}  // namespace avx512g
+}  // namespace
+
+static void phaseGroupRowAvx512(const uchar* const* rows, const StepWeights& w, int n, float* phase, float* amp,
+                                float* mean, uchar* maxIO) {
+    switch (w.size()) {
+#define SL_CASE(N) \
+    case N: return avx512g::phaseGroupN<N>(rows, w, n, phase, amp, mean, maxIO, false);
+        SL_PHASE_GROUP_SIZES(SL_CASE)
+#undef SL_CASE
+        default: return phaseGroupRowBody(rows, w, n, phase, amp, mean, maxIO);
+    }
+}
+static void cuePhaseGroupRowAvx512(const uchar* const* rows, const StepWeights& w, int n, float* phase,
+                                   uchar* maxIO, float* ampSq) {
+    switch (w.size()) {
+#define SL_CASE(N) \
+    case N: return avx512g::phaseGroupN<N>(rows, w, n, phase, ampSq, nullptr, maxIO, true);
+        SL_PHASE_GROUP_SIZES(SL_CASE)
+#undef SL_CASE
+        default:
+            phaseGroupRowBody(rows, w, n, phase, ampSq, nullptr, maxIO);
+            if (ampSq)
+                for (int i = 0; i < n; ++i) ampSq[i] *= ampSq[i];
+    }
+}
+#pragma GCC diagnostic pop
+#pragma GCC pop_options
 #endif
-SL_SIMD_DISPATCH_HAND_AVX2(void, phaseGroupRow,
+SL_SIMD_DISPATCH_HAND(void, phaseGroupRow,
                            (const uchar* const* rows, const StepWeights& w, int n, float* phase, float* amp,
                             float* mean, uchar* maxInOut),
                            (rows, w, n, phase, amp, mean, maxInOut))
@@ -402,7 +451,7 @@ SL_SIMD_INLINE void cuePhaseGroupRowBody(const uchar* const* rows, const StepWei
     if (ampSq)
         for (int i = 0; i < n; ++i) ampSq[i] *= ampSq[i];
 }
-SL_SIMD_DISPATCH_HAND_AVX2(void, cuePhaseGroupRow,
+SL_SIMD_DISPATCH_HAND(void, cuePhaseGroupRow,
                            (const uchar* const* rows, const StepWeights& w, int n, float* phase, uchar* maxInOut,
                             float* ampSq),
                            (rows, w, n, phase, maxInOut, ampSq))

@@ -66,11 +66,22 @@ inline int activeLevel() { return detail::gLevel.load(std::memory_order_relaxed)
         return level >= 2 ? name##_avx512 args : level == 1 ? name##Avx2 args : name##_base args; \
     }
 
+// The same with hand-written kernels at both vector levels: `name##Avx512` (a
+// target("avx512f,...") function) and `name##Avx2`.
+#define SL_SIMD_DISPATCH_HAND(ret, name, params, args)                                         \
+    static ret name##_base params { return name##Body args; }                                \
+    ret name params {                                                                        \
+        const int level = ::sl::simd::activeLevel();                                         \
+        return level >= 2 ? name##Avx512 args : level == 1 ? name##Avx2 args : name##_base args; \
+    }
+
 #else
 
 #define SL_SIMD_DISPATCH(ret, name, params, args) \
     ret name params { return name##Body args; }
 #define SL_SIMD_DISPATCH_HAND_AVX2(ret, name, params, args) \
+    ret name params { return name##Body args; }
+#define SL_SIMD_DISPATCH_HAND(ret, name, params, args) \
     ret name params { return name##Body args; }
 
 #endif

@@ -1,0 +1,208 @@
+// Width-generic body of the hand-written phase-group kernel (phase_kernels.cpp), written in GCC
+// vector arithmetic on the lane types VF (float) and VI (int32) so that one source serves 8- and
+// 16-lane builds. Included inside a namespace and a `#pragma GCC target` region, after the
+// including file has defined, for that region's instruction set:
+//   kW                      lanes per vector
+//   VF, VI                  the float and int32 vector types of kW lanes
+//   VI loadU8(const uchar*) kW bytes widened to int32
+//   VF vsqrt(VF)            lane-wise square root
+// No includes here: this file is spliced into an enclosing namespace.
+
+#define SL_VINLINE __attribute__((always_inline)) inline
+
+SL_VINLINE VF splat(float c) { return VF{} + c; }
+SL_VINLINE VI splatI(int32_t c) { return VI{} + c; }
+SL_VINLINE VF asF(VI v) { return (VF)v; }  // vector casts keep the bits
+SL_VINLINE VI asI(VF v) { return (VI)v; }
+SL_VINLINE VF toF(VI v) { return __builtin_convertvector(v, VF); }
+SL_VINLINE VF vmin(VF a, VF b) { return a < b ? a : b; }
+SL_VINLINE VF vmax(VF a, VF b) { return a > b ? a : b; }
+SL_VINLINE VF loadF(const float* p) {
+    VF v;
+    __builtin_memcpy(&v, p, sizeof v);
+    return v;
+}
+SL_VINLINE void storeF(float* p, VF v) { __builtin_memcpy(p, &v, sizeof v); }
+
+// atan2(y, x) in [0, 2π) for U independent vectors, every statement issued for all of them in
+// turn: the method of avx2::atan2p8n (π + atan2(−y, −x), octant arithmetic on sign bits, the
+// polynomial of kernels::atan2p or, with kCoarse, of pstools::atan2pCoarse), whose comments
+// give the derivation.
+template <int U, bool kCoarse>
+SL_VINLINE void atan2pn(const VF* y, const VF* x, VF* out) {
+    const VI sgn = splatI(static_cast<int32_t>(0x80000000u));
+    VF ax[U], ay[U], t[U], r0[U];
+#pragma GCC unroll 4
+    for (int j = 0; j < U; ++j) ax[j] = asF(asI(x[j]) & ~sgn), ay[j] = asF(asI(y[j]) & ~sgn);
+#pragma GCC unroll 4
+    for (int j = 0; j < U; ++j) t[j] = vmin(ax[j], ay[j]) / vmax(vmax(ax[j], ay[j]), splat(1e-30f));
+    if (kCoarse) {
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) r0[j] = t[j] * (splat(0.78539816f + 0.2733f) - splat(0.2733f) * t[j]);
+    } else {
+        VF s[U], p[U];
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) s[j] = t[j] * t[j];
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) p[j] = splat(-0.0117212f) * s[j] + splat(0.05265332f);
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) p[j] = p[j] * s[j] + splat(-0.11643287f);
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) p[j] = p[j] * s[j] + splat(0.19354346f);
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) p[j] = p[j] * s[j] + splat(-0.33262347f);
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) p[j] = p[j] * s[j] + splat(0.99997726f);
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) r0[j] = p[j] * t[j];
+    }
+#pragma GCC unroll 4
+    for (int j = 0; j < U; ++j) {
+        const VI swap = ay[j] > ax[j], xpos = x[j] > splat(0.f);
+        const VI sx = xpos & sgn, sy = ~asI(y[j]) & sgn;
+        const VI flip = (swap & sgn) ^ sx ^ sy;
+        VF off = asF((swap & asI(splat(1.57079632679f))) ^ sx);
+        off = off + asF(xpos & asI(splat(kPi)));
+        off = asF(asI(off) ^ sy) + splat(kPi);
+        out[j] = vmin(asF(asI(r0[j]) ^ flip) + off, splat(6.28318501f));  // largest float below 2π
+    }
+}
+
+// U vectors of pixels from pixel i of an N-step group: the sums S, C (and the mean), the phase,
+// and the amplitude ampScale·hypot(S, C) (kAmpSq: ampScale·(S² + C²)). kPairs, kCoarse, kQuad:
+// as for the AVX2 build's phaseGroupBlocks.
+template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse, int U, bool kQuad, bool kAmpSq>
+SL_VINLINE void phaseGroupBlocks(const uchar* const* r, const VF* cw, const VF* sw, const VF* aw, VF ampScale,
+                                 int i, float* __restrict phase, float* __restrict amp,
+                                 float* __restrict mean) {
+    VF S[U], C[U], A[U], ph[U];
+    constexpr int K = kPairs ? N / 2 : N;
+    static_assert(!kQuad || (N == 4 && kPairs), "quadrature: 4-step pairs");
+#pragma GCC unroll 16
+    for (int k = 0; k < K; ++k) {
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            VF v, m;
+            if (kPairs) {
+                const VI a = loadU8(r[k] + i + kW * j), b = loadU8(r[k + K] + i + kW * j);
+                v = toF(a - b);
+                m = kMean ? toF(a + b) : v;
+            } else {
+                v = m = toF(loadU8(r[k] + i + kW * j));
+            }
+            if (kQuad) {
+                if (k == 0) {
+                    C[j] = cw[0] * v;
+                    if (kMean) A[j] = aw[0] * m;
+                } else {
+                    S[j] = sw[1] * v;
+                    if (kMean) A[j] = aw[1] * m + A[j];
+                }
+            } else if (k == 0) {
+                S[j] = sw[k] * v;
+                C[j] = cw[k] * v;
+                if (kMean) A[j] = aw[k] * m;
+            } else {
+                S[j] = sw[k] * v + S[j];
+                C[j] = cw[k] * v + C[j];
+                if (kMean) A[j] = aw[k] * m + A[j];
+            }
+        }
+    }
+    atan2pn<U, kCoarse>(S, C, ph);
+#pragma GCC unroll 4
+    for (int j = 0; j < U; ++j) {
+        storeF(phase + i + kW * j, ph[j]);
+        if (kAmp) {
+            const VF s2 = S[j] * S[j] + C[j] * C[j];
+            storeF(amp + i + kW * j, ampScale * (kAmpSq ? s2 : vsqrt(s2)));
+        }
+        if (kMean) storeF(mean + i + kW * j, A[j]);
+    }
+}
+
+// A whole row: four vectors per step, then single vectors, then the scalar kernel.
+template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse = false, bool kQuad = false, bool kAmpSq = false>
+__attribute__((noinline)) void phaseGroupFixedV(const uchar* const* rowsIn, const StepWeights& w, int n,
+                                                float* __restrict phase, float* __restrict amp,
+                                                float* __restrict mean) {
+    const uchar* r[N];
+    VF cw[N], sw[N], aw[N];
+    for (int k = 0; k < N; ++k) {
+        r[k] = rowsIn[k];
+        cw[k] = splat(w.c[k]);
+        sw[k] = splat(w.s[k]);
+        aw[k] = splat(w.a[k]);
+    }
+    const VF ampScale = splat(kAmpSq ? w.ampScale * w.ampScale : w.ampScale);
+    int i = 0;
+    for (; i + 4 * kW <= n; i += 4 * kW) {
+        // Software prefetch two rows ahead (see avx2::prefetchAhead), once per 64 pixels.
+        if ((i & 63) == 0)
+            for (int k = 0; k < N; ++k) __builtin_prefetch(r[k] + i + 4096);
+        if (kW * 4 > 64)
+            for (int k = 0; k < N; ++k) __builtin_prefetch(r[k] + i + 64 + 4096);
+        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 4, kQuad, kAmpSq>(r, cw, sw, aw, ampScale, i, phase, amp,
+                                                                            mean);
+    }
+    for (; i + kW <= n; i += kW)
+        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 1, kQuad, kAmpSq>(r, cw, sw, aw, ampScale, i, phase, amp,
+                                                                            mean);
+    if (i < n) {
+        const uchar* tail[N];
+        for (int k = 0; k < N; ++k) tail[k] = r[k] + i;
+        phaseGroupFixed<N, kAmp, kMean, false>(tail, w, n - i, phase + i, kAmp ? amp + i : nullptr,
+                                               kMean ? mean + i : nullptr, nullptr);
+        if (kAmpSq)
+            for (int k = i; k < n; ++k) amp[k] *= amp[k];
+    }
+}
+
+// The variant for this group: pairs when frames k and k + N/2 are opposed, the quadrature form
+// of a 4-step group, the coarse atan2 and squared amplitude for a cue (`coarse`).
+template <int N>
+void phaseGroupN(const uchar* const* rows, const StepWeights& w, int n, float* phase, float* amp, float* mean,
+                 uchar* maxIO, bool coarse) {
+    const bool pairs = N % 2 == 0 && opposedPairs(w);
+    const int sel = (amp ? 1 : 0) | (mean ? 2 : 0) | (pairs ? 4 : 0);
+    constexpr bool kEven = N % 2 == 0;
+    if constexpr (N == 4) {
+        if (pairs && quadrature(w)) {
+            if (coarse && amp)
+                phaseGroupFixedV<4, true, false, true, true, true, true>(rows, w, n, phase, amp, mean);
+            else if (coarse && !mean)
+                phaseGroupFixedV<4, false, false, true, true, true>(rows, w, n, phase, amp, mean);
+            else if (amp && mean)
+                phaseGroupFixedV<4, true, true, true, false, true>(rows, w, n, phase, amp, mean);
+            else if (amp)
+                phaseGroupFixedV<4, true, false, true, false, true>(rows, w, n, phase, amp, mean);
+            else if (mean)
+                phaseGroupFixedV<4, false, true, true, false, true>(rows, w, n, phase, amp, mean);
+            else
+                phaseGroupFixedV<4, false, false, true, false, true>(rows, w, n, phase, amp, mean);
+            if (maxIO) maxRowsFixed<N>(rows, n, maxIO);
+            return;
+        }
+    }
+    if (coarse && sel == 0)
+        phaseGroupFixedV<N, false, false, false, true>(rows, w, n, phase, amp, mean);
+    else if (coarse && sel == 4)
+        phaseGroupFixedV<N, false, false, kEven, true>(rows, w, n, phase, amp, mean);
+    else if (coarse && sel == 1)
+        phaseGroupFixedV<N, true, false, false, true, false, true>(rows, w, n, phase, amp, mean);
+    else if (coarse && sel == 5)
+        phaseGroupFixedV<N, true, false, kEven, true, false, true>(rows, w, n, phase, amp, mean);
+    else switch (sel) {
+        case 0: phaseGroupFixedV<N, false, false, false>(rows, w, n, phase, amp, mean); break;
+        case 1: phaseGroupFixedV<N, true, false, false>(rows, w, n, phase, amp, mean); break;
+        case 2: phaseGroupFixedV<N, false, true, false>(rows, w, n, phase, amp, mean); break;
+        case 3: phaseGroupFixedV<N, true, true, false>(rows, w, n, phase, amp, mean); break;
+        case 4: phaseGroupFixedV<N, false, false, kEven>(rows, w, n, phase, amp, mean); break;
+        case 5: phaseGroupFixedV<N, true, false, kEven>(rows, w, n, phase, amp, mean); break;
+        case 6: phaseGroupFixedV<N, false, true, kEven>(rows, w, n, phase, amp, mean); break;
+        default: phaseGroupFixedV<N, true, true, kEven>(rows, w, n, phase, amp, mean); break;
+    }
+    if (maxIO) maxRowsFixed<N>(rows, n, maxIO);
+}
+
+#undef SL_VINLINE
