@@ -3,6 +3,7 @@
 // time (util/simd_dispatch.h), which keeps the baseline build portable.
 #include "core/codec/phase_kernels.h"
 #include "core/codec/avx2_math.h"
+#include "core/codec/avx512_math.h"
 
 #include <algorithm>
 #include <array>
@@ -379,13 +380,7 @@ __attribute__((target("avx2,fma"))) static void phaseGroupRowAvx2(const uchar* c
 // The AVX-512 build of both rows: the same kernel in 16-lane vectors (phase_group_simd.inc,
 // four interleaved vectors per step). The compiler's own 512-bit build of the body, with its
 // compare-and-blend atan2 and no interleaving, was slower than the AVX2 kernel on a Zen 5 core.
-#pragma GCC push_options
-#pragma GCC target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma,prefer-vector-width=512")
-#pragma GCC optimize("fp-contract=fast")
-#pragma GCC diagnostic push
-// GCC 12's <avx512fintrin.h> seeds its unmasked forms with a self-initialised "undefined"
-// vector, which -Wmaybe-uninitialized reports wherever they are inlined.
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+SL_AVX512_BEGIN
 namespace {
 namespace avx512g {
 constexpr int kW = 16;
@@ -422,8 +417,7 @@ static void cuePhaseGroupRowAvx512(const uchar* const* rows, const StepWeights& 
                 for (int i = 0; i < n; ++i) ampSq[i] *= ampSq[i];
     }
 }
-#pragma GCC diagnostic pop
-#pragma GCC pop_options
+SL_AVX512_END
 #endif
 SL_SIMD_DISPATCH_HAND(void, phaseGroupRow,
                            (const uchar* const* rows, const StepWeights& w, int n, float* phase, float* amp,
@@ -549,8 +543,54 @@ __attribute__((target("avx2,fma"))) static void unwrapFinishRowAvx2(const float*
                             maxSample + i, length, n - i, coord + i, mask + i, shading + i);
 }
 #pragma GCC pop_options
+
+// The AVX-512 builds: the same steps on 16 lanes, with mask registers for the tests (the
+// compiler's build of the body rounds by two conversions and narrows its masks lane by lane).
+SL_AVX512_BEGIN
+static void unwrapFinishRowAvx512(const float* phase, const float* coarse, float period, int maxK, const float* amp,
+                                  float minAmp, float shadingScale, const uchar* maxSample, float length, int n,
+                                  float* coord, uchar* mask, uchar* shading) {
+    const __m512 inv2pi = _mm512_set1_ps(1.0f / kTwoPi), P = _mm512_set1_ps(period);
+    const __m512 invP = _mm512_set1_ps(1.0f / period), fk = _mm512_set1_ps(static_cast<float>(maxK));
+    const __m512 edge = _mm512_set1_ps(length - 0.5f), minA = _mm512_set1_ps(minAmp);
+    const __m512 sc = _mm512_set1_ps(shadingScale);
+    const __m128i full = _mm_set1_epi8(static_cast<char>(0xff));
+    int i = 0;
+    constexpr int U = 4;  // 16-pixel vectors per step, statements interleaved
+    for (; i + 16 * U <= n; i += 16 * U) {
+        __m512 f[U], c[U], b[U];
+        __mmask16 ok[U];
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) f[j] = _mm512_mul_ps(_mm512_loadu_ps(phase + i + 16 * j), inv2pi);
+        if (coarse) {
+#pragma GCC unroll 4
+            for (int j = 0; j < U; ++j)
+                c[j] = avx512::unwrap16(f[j], _mm512_loadu_ps(coarse + i + 16 * j), invP, P, fk, ok[j]);
+        } else {
+#pragma GCC unroll 4
+            for (int j = 0; j < U; ++j) c[j] = _mm512_mul_ps(f[j], P), ok[j] = 0xffff;
+        }
+#pragma GCC unroll 4
+        for (int j = 0; j < U; ++j) {
+            const int o = i + 16 * j;
+            b[j] = _mm512_loadu_ps(amp + o);
+            ok[j] &= _mm512_cmp_ps_mask(b[j], minA, _CMP_GT_OQ) & _mm512_cmp_ps_mask(c[j], edge, _CMP_LT_OQ);
+            _mm512_storeu_ps(coord + o, c[j]);
+            // mask &= ok and maxSample < 255; shading = sat8(max(B·scale, 0)).
+            const __m128i ms = _mm_loadu_si128(reinterpret_cast<const __m128i*>(maxSample + o));
+            ok[j] &= ~_mm_cmpeq_epi8_mask(ms, full);
+            avx512::andMask16(mask + o, ok[j]);
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(shading + o),
+                             avx512::sat16(_mm512_max_ps(_mm512_mul_ps(b[j], sc), _mm512_setzero_ps())));
+        }
+    }
+    if (i < n)
+        unwrapFinishRowBody(phase + i, coarse ? coarse + i : nullptr, period, maxK, amp + i, minAmp, shadingScale,
+                            maxSample + i, length, n - i, coord + i, mask + i, shading + i);
+}
+SL_AVX512_END
 #endif
-SL_SIMD_DISPATCH_HAND_AVX2(void, unwrapFinishRow,
+SL_SIMD_DISPATCH_HAND(void, unwrapFinishRow,
                            (const float* phase, const float* coarse, float period, int maxK, const float* amp,
                             float minAmp, float shadingScale, const uchar* maxSample, float length, int n,
                             float* coord, uchar* mask, uchar* shading),
@@ -590,8 +630,27 @@ __attribute__((target("avx2,fma"))) static void unwrapRowAvx2(const float* phase
     }
     if (i < n) unwrapRowBody(phase + i, coarse + i, period, maxK, n - i, out + i, mask + i);
 }
+SL_AVX512_BEGIN
+static void unwrapRowAvx512(const float* phase, const float* coarse, float period, int maxK, int n, float* out,
+                            uchar* mask) {
+    const __m512 inv2pi = _mm512_set1_ps(1.0f / kTwoPi), P = _mm512_set1_ps(period);
+    const __m512 invP = _mm512_set1_ps(1.0f / period), fk = _mm512_set1_ps(static_cast<float>(maxK));
+    int i = 0;
+    for (; i + 64 <= n; i += 64) {
+#pragma GCC unroll 4
+        for (int j = 0; j < 4; ++j) {
+            const int o = i + 16 * j;
+            const __m512 f = _mm512_mul_ps(_mm512_loadu_ps(phase + o), inv2pi);
+            __mmask16 ok;
+            _mm512_storeu_ps(out + o, avx512::unwrap16(f, _mm512_loadu_ps(coarse + o), invP, P, fk, ok));
+            avx512::andMask16(mask + o, ok);
+        }
+    }
+    if (i < n) unwrapRowBody(phase + i, coarse + i, period, maxK, n - i, out + i, mask + i);
+}
+SL_AVX512_END
 #endif
-SL_SIMD_DISPATCH_HAND_AVX2(void, unwrapRow,
+SL_SIMD_DISPATCH_HAND(void, unwrapRow,
                            (const float* phase, const float* coarse, float period, int maxK, int n, float* out,
                             uchar* mask),
                            (phase, coarse, period, maxK, n, out, mask))

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "core/codec/avx2_math.h"
+#include "core/codec/avx512_math.h"
 #include "core/codec/phase_chain.h"
 #include "core/error.h"
 #include "core/util/simd_dispatch.h"
@@ -76,8 +77,36 @@ __attribute__((target("avx2,fma"))) void coarseRowAvx2(const float* p1, const fl
     if (i < n) coarseRowBody(p1 + i, p2 + i, p3 + i, length, beat12, n - i, coarse + i, mask + i);
 }
 #pragma GCC pop_options
+// The same in AVX-512, 16 lanes.
+SL_AVX512_BEGIN
+SL_AVX512_INLINE __m512 wrap16(__m512 x) {
+    return _mm512_mask_add_ps(x, _mm512_cmp_ps_mask(x, _mm512_setzero_ps(), _CMP_LT_OQ), x,
+                              _mm512_set1_ps(kernels::kTwoPi));
+}
+void coarseRowAvx512(const float* p1, const float* p2, const float* p3, float length, int beat12, int n,
+                     float* coarse, uchar* mask) {
+    const __m512 inv2pi = _mm512_set1_ps(1.0f / kernels::kTwoPi);
+    const __m512 beats = _mm512_set1_ps(static_cast<float>(beat12) / kernels::kTwoPi);
+    const __m512 period = _mm512_set1_ps(length / static_cast<float>(beat12));
+    const __m512 maxK = _mm512_set1_ps(static_cast<float>(beat12 - 1));
+    int i = 0;
+    for (; i + 64 <= n; i += 64) {
+#pragma GCC unroll 4
+        for (int j = 0; j < 4; ++j) {
+            const int o = i + 16 * j;
+            const __m512 a = _mm512_loadu_ps(p1 + o), b = _mm512_loadu_ps(p2 + o), c = _mm512_loadu_ps(p3 + o);
+            const __m512 b12 = wrap16(_mm512_sub_ps(a, b));
+            const __m512 bb = wrap16(_mm512_sub_ps(b12, wrap16(_mm512_sub_ps(b, c))));
+            __mmask16 ok;
+            _mm512_storeu_ps(coarse + o, avx512::unwrap16(_mm512_mul_ps(b12, inv2pi), bb, beats, period, maxK, ok));
+            avx512::andMask16(mask + o, ok);
+        }
+    }
+    if (i < n) coarseRowBody(p1 + i, p2 + i, p3 + i, length, beat12, n - i, coarse + i, mask + i);
+}
+SL_AVX512_END
 #endif
-SL_SIMD_DISPATCH_HAND_AVX2(void, coarseRow,
+SL_SIMD_DISPATCH_HAND(void, coarseRow,
                            (const float* p1, const float* p2, const float* p3, float length, int beat12, int n,
                             float* coarse, uchar* mask),
                            (p1, p2, p3, length, beat12, n, coarse, mask))
@@ -148,8 +177,44 @@ __attribute__((target("avx2,fma"))) void residualMaskRowAvx2(const float* coord,
         residualMaskRowBody(coord + i, p2 + i, p3 + i, B + i, A + i, b2in + i, b3in + i, offset, slope, w2, w3,
                             fixedErr, ratio2, noiseW, n - i, mask + i);
 }
+SL_AVX512_BEGIN
+// residualMaskRowBody in AVX-512, 64 pixels per step.
+void residualMaskRowAvx512(const float* coord, const float* p2, const float* p3, const float* B, const float* A,
+                           const float* b2in, const float* b3in, float offset, float slope, float w2, float w3,
+                           float fixedErr, float ratio2, float noiseW, int n, uchar* mask) {
+    const __m512 vw2 = _mm512_set1_ps(w2), vw3 = _mm512_set1_ps(w3), vfl = _mm512_set1_ps(fixedErr);
+    const __m512 vr2 = _mm512_set1_ps(ratio2), vnw = _mm512_set1_ps(noiseW);
+    const __m512 off = _mm512_set1_ps(offset), sl = _mm512_set1_ps(slope);
+    const __m512 tp = _mm512_set1_ps(kernels::kTwoPi), inv = _mm512_set1_ps(1.0f / kernels::kTwoPi);
+    constexpr int R = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+    int i = 0;
+    for (; i + 64 <= n; i += 64) {
+#pragma GCC unroll 4
+        for (int j = 0; j < 4; ++j) {
+            const int o = i + 16 * j;
+            const __m512 u = _mm512_loadu_ps(coord + o), b = _mm512_loadu_ps(B + o);
+            __m512 r2 = _mm512_fnmadd_ps(u, vw2, _mm512_loadu_ps(p2 + o));
+            __m512 r3 = _mm512_fnmadd_ps(u, vw3, _mm512_loadu_ps(p3 + o));
+            r2 = _mm512_fnmadd_ps(tp, _mm512_roundscale_ps(_mm512_mul_ps(r2, inv), R), r2);
+            r3 = _mm512_fnmadd_ps(tp, _mm512_roundscale_ps(_mm512_mul_ps(r3, inv), R), r3);
+            const __m512 b2 = _mm512_mul_ps(b, b);
+            const __m512 q = _mm512_mul_ps(b2, _mm512_fmadd_ps(r2, r2, _mm512_mul_ps(r3, r3)));
+            const __m512 lim0 = _mm512_fmadd_ps(sl, _mm512_loadu_ps(A + o), off);
+            const __m512 lim = _mm512_fmadd_ps(vfl, b2, lim0);
+            const __m512 c2 = _mm512_loadu_ps(b2in + o), c3 = _mm512_loadu_ps(b3in + o);
+            const __m512 lo = _mm512_min_ps(b2, _mm512_min_ps(c2, c3)), hi = _mm512_max_ps(b2, _mm512_max_ps(c2, c3));
+            const __mmask16 ok = _mm512_cmp_ps_mask(q, lim, _CMP_LT_OQ) &
+                                 _mm512_cmp_ps_mask(_mm512_fmadd_ps(vnw, lim0, lo), _mm512_mul_ps(vr2, hi), _CMP_GE_OQ);
+            avx512::andMask16(mask + o, ok);
+        }
+    }
+    if (i < n)
+        residualMaskRowBody(coord + i, p2 + i, p3 + i, B + i, A + i, b2in + i, b3in + i, offset, slope, w2, w3,
+                            fixedErr, ratio2, noiseW, n - i, mask + i);
+}
+SL_AVX512_END
 #endif
-SL_SIMD_DISPATCH_HAND_AVX2(void, residualMaskRow,
+SL_SIMD_DISPATCH_HAND(void, residualMaskRow,
                  (const float* coord, const float* p2, const float* p3, const float* B, const float* A,
                   const float* b2, const float* b3, float offset, float slope, float w2, float w3, float fixedErr,
                   float ratio2, float noiseW, int n, uchar* mask),
