@@ -1,6 +1,7 @@
 #include "core/codec/phase_shift_3_unwrap.h"
 
 #include "core/codec/avx2_math.h"
+#include "core/codec/avx512_math.h"
 
 #include <algorithm>
 #include <cmath>
@@ -211,8 +212,58 @@ __attribute__((target("avx2,fma"))) void qualityLevelRowAvx2(SL_QROW_ARGS, float
     }
 }
 #pragma GCC pop_options
+
+// The same in AVX-512, 16 pixels per step: validity, thresholds and jumps as mask registers,
+// state and jump bytes written by masked byte moves.
+SL_AVX512_BEGIN
+void qualityLevelRowAvx512(SL_QROW_ARGS, float t0, float t1, float t2, uchar* __restrict st,
+                           int8_t* __restrict jump) {
+    const __m512 magic = _mm512_set1_ps(12582912.f);
+    const auto wrap = [&](__m512 d) { return _mm512_sub_ps(d, _mm512_sub_ps(_mm512_add_ps(d, magic), magic)); };
+    const auto valid = [](const uchar* p) {
+        const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+        return _mm_test_epi8_mask(b, b);
+    };
+    const __m512 minus1 = _mm512_set1_ps(-1.f), half = _mm512_set1_ps(0.5f), nhalf = _mm512_set1_ps(-0.5f);
+    const __m512 T0 = _mm512_set1_ps(t0), T1 = _mm512_set1_ps(t1), T2 = _mm512_set1_ps(t2);
+    const __m128i one = _mm_set1_epi8(1), masked = _mm_set1_epi8(static_cast<char>(kMasked));
+    int x = 1;
+    for (; x + 16 <= w - 1; x += 16) {
+        const __m512 p = _mm512_loadu_ps(cr + x);
+        const __m512 dl0 = _mm512_sub_ps(p, _mm512_loadu_ps(cr + x - 1));
+        const __m512 el = _mm512_abs_ps(wrap(dl0));
+        const __m512 er = _mm512_abs_ps(wrap(_mm512_sub_ps(p, _mm512_loadu_ps(cr + x + 1))));
+        const __m512 eu = _mm512_abs_ps(wrap(_mm512_sub_ps(p, _mm512_loadu_ps(up + x))));
+        const __m512 ed = _mm512_abs_ps(wrap(_mm512_sub_ps(p, _mm512_loadu_ps(dn + x))));
+        const __m512 dl = _mm512_mask_blend_ps(valid(v + x - 1), minus1, el);
+        const __m512 dr = _mm512_mask_blend_ps(valid(v + x + 1), minus1, er);
+        const __m512 du = _mm512_mask_blend_ps(valid(vu + x), minus1, eu);
+        const __m512 dd = _mm512_mask_blend_ps(valid(vd + x), minus1, ed);
+        const __m512 worst = _mm512_max_ps(_mm512_max_ps(dl, dr), _mm512_max_ps(du, dd));
+        const __m512 qq = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(worst, _mm512_setzero_ps(), _CMP_LT_OQ), worst, half);
+        const __mmask16 vc = valid(v + x);
+        const __m512 qv = _mm512_mask_blend_ps(vc, half, qq);
+        _mm512_storeu_ps(q + x, qv);
+        // Level: the number of thresholds q is above; kMasked where the pixel is not valid.
+        const __m128i level = _mm_add_epi8(
+            _mm_add_epi8(_mm_maskz_mov_epi8(_mm512_cmp_ps_mask(qv, T0, _CMP_GT_OQ), one),
+                         _mm_maskz_mov_epi8(_mm512_cmp_ps_mask(qv, T1, _CMP_GT_OQ), one)),
+            _mm_maskz_mov_epi8(_mm512_cmp_ps_mask(qv, T2, _CMP_GT_OQ), one));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(st + x), _mm_mask_mov_epi8(masked, vc, level));
+        // jump = (d > ½) − (d < −½)
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(jump + x),
+                         _mm_sub_epi8(_mm_maskz_mov_epi8(_mm512_cmp_ps_mask(dl0, half, _CMP_GT_OQ), one),
+                                      _mm_maskz_mov_epi8(_mm512_cmp_ps_mask(dl0, nhalf, _CMP_LT_OQ), one)));
+    }
+    if (x < w - 1) {
+        const int o = x - 1;  // the body covers its pixels 1 .. w' − 2
+        qualityLevelRowBody(cr + o, up + o, dn + o, v + o, vu + o, vd + o, w - o, q + o, t0, t1, t2, st + o,
+                            jump + o);
+    }
+}
+SL_AVX512_END
 #endif
-SL_SIMD_DISPATCH_HAND_AVX2(void, qualityLevelRow,
+SL_SIMD_DISPATCH_HAND(void, qualityLevelRow,
                            (SL_QROW_ARGS, float t0, float t1, float t2, uchar* __restrict st,
                             int8_t* __restrict jump),
                            (SL_QROW_CALL, t0, t1, t2, st, jump))
