@@ -68,9 +68,16 @@ SL_VINLINE void atan2pn(const VF* y, const VF* x, VF* out) {
     }
 }
 
-// U vectors of pixels from pixel i of an N-step group: the sums S, C (and the mean), the phase,
-// and the amplitude ampScale·hypot(S, C) (kAmpSq: ampScale·(S² + C²)). kPairs, kCoarse, kQuad:
-// as for the AVX2 build's phaseGroupBlocks.
+// U vectors of pixels from pixel i of an N-step group, statements interleaved: the sums S, C
+// (and the mean), the phase, and the amplitude ampScale·hypot(S, C).
+// kPairs: the weights of frames k and k + N/2 are opposite for S and C and equal for the mean
+// (any even group shifted evenly over 2π), so each pair enters as one integer difference (and
+// sum): half the conversions and multiply-adds.
+// kCoarse: the coarse atan2 (error < 5e-3 rad) for cue groups.
+// kQuad: a 4-step group in quadrature (shifts 0, π/2, π, 3π/2 from 0): the pair (0, 2) has no
+// sin weight and the pair (1, 3) no cos weight, so S and C are one product each.
+// kAmpSq: amp gets ampScale·(S² + C²) (the caller passes the squared scale) instead of
+// ampScale·hypot(S, C).
 template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse, int U, bool kQuad, bool kAmpSq>
 SL_VINLINE void phaseGroupBlocks(const uchar* const* r, const VF* cw, const VF* sw, const VF* aw, VF ampScale,
                                  int i, float* __restrict phase, float* __restrict amp,
@@ -203,6 +210,29 @@ void phaseGroupN(const uchar* const* rows, const StepWeights& w, int n, float* p
         default: phaseGroupFixedV<N, true, true, kEven>(rows, w, n, phase, amp, mean); break;
     }
     if (maxIO) maxRowsFixed<N>(rows, n, maxIO);
+}
+
+// The rows: the unrolled kernel of the group's size, or the body for other sizes.
+SL_VINLINE void phaseGroupRowV(const uchar* const* rows, const StepWeights& w, int n, float* phase, float* amp,
+                               float* mean, uchar* maxIO) {
+    switch (w.size()) {
+#define SL_CASE(N) \
+    case N: return phaseGroupN<N>(rows, w, n, phase, amp, mean, maxIO, false);
+        SL_PHASE_GROUP_SIZES(SL_CASE)
+#undef SL_CASE
+        default: return phaseGroupRowBody(rows, w, n, phase, amp, mean, maxIO);
+    }
+}
+// The cue variant: the coarse atan2, and B² for the amplitude.
+SL_VINLINE void cuePhaseGroupRowV(const uchar* const* rows, const StepWeights& w, int n, float* phase,
+                                  uchar* maxIO, float* ampSq) {
+    switch (w.size()) {
+#define SL_CASE(N) \
+    case N: return phaseGroupN<N>(rows, w, n, phase, ampSq, nullptr, maxIO, true);
+        SL_PHASE_GROUP_SIZES(SL_CASE)
+#undef SL_CASE
+        default: return cuePhaseGroupRowBody(rows, w, n, phase, maxIO, ampSq);
+    }
 }
 
 #undef SL_VINLINE

@@ -193,106 +193,21 @@ SL_SIMD_INLINE void phaseGroupRowBody(const uchar* const* rows, const StepWeight
     }
 }
 
+SL_SIMD_INLINE void cuePhaseGroupRowBody(const uchar* const* rows, const StepWeights& w, int n, float* phase,
+                                         uchar* maxIO, float* ampSq) {
+    phaseGroupRowBody(rows, w, n, phase, ampSq, nullptr, maxIO);
+    if (ampSq)
+        for (int i = 0; i < n; ++i) ampSq[i] *= ampSq[i];
+}
+
 #if defined(SL_HAVE_AVX2_KERNELS)
-// The AVX2 build of phaseGroupRow is written with intrinsics, four interleaved 8-pixel blocks
-// per step: the auto-vectorised loop works on 16 pixels at once and spills, and its atan2 is the
-// compare-and-blend form (avx2::atan2p8 is ~30 % cheaper). The maximum keeps its byte-wide loop.
-#pragma GCC push_options
-#pragma GCC optimize("fp-contract=fast")
+// The vector builds of phaseGroupRow and cuePhaseGroupRow are hand-written, from one source for
+// both widths (phase_group_simd.inc: GCC vector arithmetic on 8 or 16 lanes, four interleaved
+// vectors per step). The compilers' own builds of the body work on 16 pixels at once and spill
+// (AVX2), and both take the compare-and-blend atan2, which is about 30 % dearer than the
+// sign-bit form; on a Zen 5 core even the 512-bit build was slower than the 8-lane kernel.
+// The maximum keeps its byte-wide loop.
 namespace {
-// U 8-pixel blocks from pixel i, statements interleaved (see avx2::atan2p8n). kPairs: the
-// weights of frames k and k + N/2 are opposite for S and C and equal for the mean (any even
-// group shifted evenly over 2π), so each pair enters as one integer difference (and sum):
-// half the conversions and multiply-adds.
-// kCoarse: the coarse atan2 (error < 5e-3 rad) for cue groups.
-// kQuad: a 4-step group in quadrature (shifts 0, π/2, π, 3π/2 from 0): the pair (0, 2) has no
-// sin weight and the pair (1, 3) no cos weight, so S and C are one product each.
-// kAmpSq: amp gets ampScale·(S² + C²) (the caller passes the squared scale) instead of
-// ampScale·hypot(S, C).
-template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse, int U, bool kQuad = false, bool kAmpSq = false>
-__attribute__((target("avx2,fma"), always_inline)) inline void phaseGroupBlocks(
-    const uchar* const* r, const __m256* cw, const __m256* sw, const __m256* aw, __m256 ampScale, int i,
-    float* __restrict phase, float* __restrict amp, float* __restrict mean) {
-    __m256 S[U], C[U], A[U], ph[U];
-    constexpr int K = kPairs ? N / 2 : N;
-#pragma GCC unroll 16
-    for (int k = 0; k < K; ++k) {
-#pragma GCC unroll 4
-        for (int j = 0; j < U; ++j) {
-            __m256 v, m;
-            if (kPairs) {
-                const __m256i a = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(r[k] + i + 8 * j)));
-                const __m256i b =
-                    _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(r[k + K] + i + 8 * j)));
-                v = _mm256_cvtepi32_ps(_mm256_sub_epi32(a, b));
-                m = kMean ? _mm256_cvtepi32_ps(_mm256_add_epi32(a, b)) : v;
-            } else {
-                v = m = avx2::load8(r[k] + i + 8 * j);
-            }
-            if (kQuad) {
-                static_assert(!kQuad || (N == 4 && kPairs), "quadrature: 4-step pairs");
-                if (k == 0) {
-                    C[j] = _mm256_mul_ps(cw[0], v);
-                    if (kMean) A[j] = _mm256_mul_ps(aw[0], m);
-                } else {
-                    S[j] = _mm256_mul_ps(sw[1], v);
-                    if (kMean) A[j] = _mm256_fmadd_ps(aw[1], m, A[j]);
-                }
-            } else if (k == 0) {
-                S[j] = _mm256_mul_ps(sw[k], v);
-                C[j] = _mm256_mul_ps(cw[k], v);
-                if (kMean) A[j] = _mm256_mul_ps(aw[k], m);
-            } else {
-                S[j] = _mm256_fmadd_ps(sw[k], v, S[j]);
-                C[j] = _mm256_fmadd_ps(cw[k], v, C[j]);
-                if (kMean) A[j] = _mm256_fmadd_ps(aw[k], m, A[j]);
-            }
-        }
-    }
-    avx2::atan2p8n<U, kCoarse>(S, C, ph);
-#pragma GCC unroll 4
-    for (int j = 0; j < U; ++j) {
-        _mm256_storeu_ps(phase + i + 8 * j, ph[j]);
-        if (kAmp) {
-            const __m256 s2 = _mm256_fmadd_ps(S[j], S[j], _mm256_mul_ps(C[j], C[j]));
-            _mm256_storeu_ps(amp + i + 8 * j, _mm256_mul_ps(ampScale, kAmpSq ? s2 : _mm256_sqrt_ps(s2)));
-        }
-        if (kMean) _mm256_storeu_ps(mean + i + 8 * j, A[j]);
-    }
-}
-
-template <int N, bool kAmp, bool kMean, bool kPairs, bool kCoarse = false, bool kQuad = false, bool kAmpSq = false>
-__attribute__((target("avx2,fma"))) void phaseGroupAvx2Fixed(const uchar* const* rowsIn, const StepWeights& w,
-                                                              int n, float* __restrict phase,
-                                                              float* __restrict amp, float* __restrict mean) {
-    const uchar* r[N];
-    __m256 cw[N], sw[N], aw[N];
-    for (int k = 0; k < N; ++k) {
-        r[k] = rowsIn[k];
-        cw[k] = _mm256_set1_ps(w.c[k]);
-        sw[k] = _mm256_set1_ps(w.s[k]);
-        aw[k] = _mm256_set1_ps(w.a[k]);
-    }
-    const __m256 ampScale = _mm256_set1_ps(kAmpSq ? w.ampScale * w.ampScale : w.ampScale);
-    int i = 0;
-    for (; i + 32 <= n; i += 32) {
-        if ((i & 63) == 0) avx2::prefetchAhead(r, N, i);
-        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 4, kQuad, kAmpSq>(r, cw, sw, aw, ampScale, i, phase, amp,
-                                                                            mean);
-    }
-    for (; i + 8 <= n; i += 8)
-        phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 1, kQuad, kAmpSq>(r, cw, sw, aw, ampScale, i, phase, amp,
-                                                                            mean);
-    if (i < n) {
-        const uchar* tail[N];
-        for (int k = 0; k < N; ++k) tail[k] = r[k] + i;
-        phaseGroupFixed<N, kAmp, kMean, false>(tail, w, n - i, phase + i, kAmp ? amp + i : nullptr,
-                                               kMean ? mean + i : nullptr, nullptr);
-        if (kAmpSq)
-            for (int k = i; k < n; ++k) amp[k] *= amp[k];
-    }
-}
-
 // True when frames k and k + N/2 carry opposite sin and cos weights and equal mean weights
 // (to float rounding of the weights), for every k: the group can be summed in pairs.
 bool opposedPairs(const StepWeights& w) {
@@ -318,68 +233,27 @@ bool quadrature(const StepWeights& w) {
     return std::abs(w.s[0]) <= tol && std::abs(w.s[2]) <= tol && std::abs(w.c[1]) <= tol && std::abs(w.c[3]) <= tol;
 }
 
-template <int N>
-__attribute__((target("avx2,fma"))) void phaseGroupAvx2N(const uchar* const* rows, const StepWeights& w, int n,
-                                                          float* phase, float* amp, float* mean, uchar* maxIO,
-                                                          bool coarse = false) {
-    const bool pairs = N % 2 == 0 && opposedPairs(w);
-    const int sel = (amp ? 1 : 0) | (mean ? 2 : 0) | (pairs ? 4 : 0);
-    if constexpr (N == 4) {
-        if (pairs && quadrature(w)) {
-            if (coarse && amp)  // a cue's amplitude is the squared one (cuePhaseGroupRow)
-                phaseGroupAvx2Fixed<4, true, false, true, true, true, true>(rows, w, n, phase, amp, mean);
-            else if (coarse && !mean)
-                phaseGroupAvx2Fixed<4, false, false, true, true, true>(rows, w, n, phase, amp, mean);
-            else if (amp && mean)
-                phaseGroupAvx2Fixed<4, true, true, true, false, true>(rows, w, n, phase, amp, mean);
-            else if (amp)
-                phaseGroupAvx2Fixed<4, true, false, true, false, true>(rows, w, n, phase, amp, mean);
-            else if (mean)
-                phaseGroupAvx2Fixed<4, false, true, true, false, true>(rows, w, n, phase, amp, mean);
-            else
-                phaseGroupAvx2Fixed<4, false, false, true, false, true>(rows, w, n, phase, amp, mean);
-            if (maxIO) maxRowsFixed<N>(rows, n, maxIO);
-            return;
-        }
-    }
-    if (coarse && sel == 0)
-        phaseGroupAvx2Fixed<N, false, false, false, true>(rows, w, n, phase, amp, mean);
-    else if (coarse && sel == 4)
-        phaseGroupAvx2Fixed<N, false, false, N % 2 == 0, true>(rows, w, n, phase, amp, mean);
-    else if (coarse && sel == 1)
-        phaseGroupAvx2Fixed<N, true, false, false, true, false, true>(rows, w, n, phase, amp, mean);
-    else if (coarse && sel == 5)
-        phaseGroupAvx2Fixed<N, true, false, N % 2 == 0, true, false, true>(rows, w, n, phase, amp, mean);
-    else switch (sel) {
-        case 0: phaseGroupAvx2Fixed<N, false, false, false>(rows, w, n, phase, amp, mean); break;
-        case 1: phaseGroupAvx2Fixed<N, true, false, false>(rows, w, n, phase, amp, mean); break;
-        case 2: phaseGroupAvx2Fixed<N, false, true, false>(rows, w, n, phase, amp, mean); break;
-        case 3: phaseGroupAvx2Fixed<N, true, true, false>(rows, w, n, phase, amp, mean); break;
-        case 4: phaseGroupAvx2Fixed<N, false, false, N % 2 == 0>(rows, w, n, phase, amp, mean); break;
-        case 5: phaseGroupAvx2Fixed<N, true, false, N % 2 == 0>(rows, w, n, phase, amp, mean); break;
-        case 6: phaseGroupAvx2Fixed<N, false, true, N % 2 == 0>(rows, w, n, phase, amp, mean); break;
-        default: phaseGroupAvx2Fixed<N, true, true, N % 2 == 0>(rows, w, n, phase, amp, mean); break;
-    }
-    if (maxIO) maxRowsFixed<N>(rows, n, maxIO);
-}
 }  // namespace
 
-__attribute__((target("avx2,fma"))) static void phaseGroupRowAvx2(const uchar* const* rows, const StepWeights& w,
-                                                                  int n, float* phase, float* amp, float* mean,
-                                                                  uchar* maxIO) {
-    switch (w.size()) {
-#define SL_CASE(N) \
-    case N: return phaseGroupAvx2N<N>(rows, w, n, phase, amp, mean, maxIO);
-        SL_PHASE_GROUP_SIZES(SL_CASE)
-#undef SL_CASE
-        default: return phaseGroupRowBody(rows, w, n, phase, amp, mean, maxIO);
-    }
+// The kernel's two instantiations. Each region compiles it for one instruction set; the rows'
+// entry points below choose the group size.
+#pragma GCC push_options
+#pragma GCC target("avx2,fma")
+#pragma GCC optimize("fp-contract=fast")
+namespace {
+namespace avx2g {
+constexpr int kW = 8;
+typedef float VF __attribute__((vector_size(32)));
+typedef int32_t VI __attribute__((vector_size(32)));
+inline __attribute__((always_inline)) VI loadU8(const uchar* p) {
+    return (VI)_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p)));
 }
+inline __attribute__((always_inline)) VF vsqrt(VF v) { return (VF)_mm256_sqrt_ps((__m256)v); }
+#include "core/codec/phase_group_simd.inc"
+}  // namespace avx2g
+}  // namespace
 #pragma GCC pop_options
 
-// The AVX-512 build of both rows: the same kernel in 16-lane vectors (phase_group_simd.inc,
-// four interleaved vectors per step). The compiler's own 512-bit build of the body, with its
-// compare-and-blend atan2 and no interleaving, was slower than the AVX2 kernel on a Zen 5 core.
 SL_AVX512_BEGIN
 namespace {
 namespace avx512g {
@@ -393,58 +267,34 @@ inline __attribute__((always_inline)) VF vsqrt(VF v) { return (VF)_mm512_sqrt_ps
 #include "core/codec/phase_group_simd.inc"
 }  // namespace avx512g
 }  // namespace
-
-static void phaseGroupRowAvx512(const uchar* const* rows, const StepWeights& w, int n, float* phase, float* amp,
-                                float* mean, uchar* maxIO) {
-    switch (w.size()) {
-#define SL_CASE(N) \
-    case N: return avx512g::phaseGroupN<N>(rows, w, n, phase, amp, mean, maxIO, false);
-        SL_PHASE_GROUP_SIZES(SL_CASE)
-#undef SL_CASE
-        default: return phaseGroupRowBody(rows, w, n, phase, amp, mean, maxIO);
-    }
-}
-static void cuePhaseGroupRowAvx512(const uchar* const* rows, const StepWeights& w, int n, float* phase,
-                                   uchar* maxIO, float* ampSq) {
-    switch (w.size()) {
-#define SL_CASE(N) \
-    case N: return avx512g::phaseGroupN<N>(rows, w, n, phase, ampSq, nullptr, maxIO, true);
-        SL_PHASE_GROUP_SIZES(SL_CASE)
-#undef SL_CASE
-        default:
-            phaseGroupRowBody(rows, w, n, phase, ampSq, nullptr, maxIO);
-            if (ampSq)
-                for (int i = 0; i < n; ++i) ampSq[i] *= ampSq[i];
-    }
-}
 SL_AVX512_END
+
+__attribute__((target("avx2,fma"))) static void phaseGroupRowAvx2(const uchar* const* rows, const StepWeights& w,
+                                                                  int n, float* phase, float* amp, float* mean,
+                                                                  uchar* maxIO) {
+    avx2g::phaseGroupRowV(rows, w, n, phase, amp, mean, maxIO);
+}
+__attribute__((target("avx2,fma"))) static void cuePhaseGroupRowAvx2(const uchar* const* rows, const StepWeights& w,
+                                                                     int n, float* phase, uchar* maxIO, float* ampSq) {
+    avx2g::cuePhaseGroupRowV(rows, w, n, phase, maxIO, ampSq);
+}
+__attribute__((target(SL_AVX512_TARGET))) static void phaseGroupRowAvx512(const uchar* const* rows,
+                                                                          const StepWeights& w, int n, float* phase,
+                                                                          float* amp, float* mean, uchar* maxIO) {
+    avx512g::phaseGroupRowV(rows, w, n, phase, amp, mean, maxIO);
+}
+__attribute__((target(SL_AVX512_TARGET))) static void cuePhaseGroupRowAvx512(const uchar* const* rows,
+                                                                             const StepWeights& w, int n,
+                                                                             float* phase, uchar* maxIO,
+                                                                             float* ampSq) {
+    avx512g::cuePhaseGroupRowV(rows, w, n, phase, maxIO, ampSq);
+}
 #endif
 SL_SIMD_DISPATCH_HAND(void, phaseGroupRow,
                            (const uchar* const* rows, const StepWeights& w, int n, float* phase, float* amp,
                             float* mean, uchar* maxInOut),
                            (rows, w, n, phase, amp, mean, maxInOut))
 
-#if defined(SL_HAVE_AVX2_KERNELS)
-__attribute__((target("avx2,fma"))) static void cuePhaseGroupRowAvx2(const uchar* const* rows, const StepWeights& w,
-                                                                     int n, float* phase, uchar* maxIO, float* ampSq) {
-    switch (w.size()) {
-#define SL_CASE(N) \
-    case N: return phaseGroupAvx2N<N>(rows, w, n, phase, ampSq, nullptr, maxIO, true);
-        SL_PHASE_GROUP_SIZES(SL_CASE)
-#undef SL_CASE
-        default:
-            phaseGroupRowBody(rows, w, n, phase, ampSq, nullptr, maxIO);
-            if (ampSq)
-                for (int i = 0; i < n; ++i) ampSq[i] *= ampSq[i];
-    }
-}
-#endif
-SL_SIMD_INLINE void cuePhaseGroupRowBody(const uchar* const* rows, const StepWeights& w, int n, float* phase,
-                                         uchar* maxIO, float* ampSq) {
-    phaseGroupRowBody(rows, w, n, phase, ampSq, nullptr, maxIO);
-    if (ampSq)
-        for (int i = 0; i < n; ++i) ampSq[i] *= ampSq[i];
-}
 SL_SIMD_DISPATCH_HAND(void, cuePhaseGroupRow,
                            (const uchar* const* rows, const StepWeights& w, int n, float* phase, uchar* maxInOut,
                             float* ampSq),
