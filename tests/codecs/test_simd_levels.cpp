@@ -3,6 +3,7 @@
 // level this CPU supports and the results are compared with the baseline build's.
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -88,6 +89,53 @@ TEST(SimdLevels, FusedPhaseGroupMatchesTheReferenceAtEveryLevel) {
             EXPECT_LT(worstAmp, 1e-3) << N << " steps, " << simd::levelName(level);
             EXPECT_LT(worstMean, 1e-3) << N << " steps, " << simd::levelName(level);
             EXPECT_EQ(badMax, 0) << N << " steps, " << simd::levelName(level);
+        }
+    }
+}
+
+// The atan2's edges through the group kernels: sums exactly zero (S = 0 with C of either sign,
+// C = 0 with S of either sign, both zero on a flat pixel), in every group variant the vector
+// builds take (3 steps, the 4-step quadrature form, 8-step opposed pairs, the coarse cue), with
+// shifts of both senses: negative shifts negate the sin weights, so S = 0 arrives as −0, which
+// the kernels' atan2 turns into 2π unless it keeps its range. The phase must lie in [0, 2π) at
+// every level and be the quadrant angle: 0 (or the largest float below 2π, the same angle),
+// π/2, π, 3π/2.
+TEST(SimdLevels, PhaseGroupKeepsTheQuadrantAnglesAndItsRangeAtEveryLevel) {
+    LevelGuard g;
+    for (int sign : {1, -1})
+    for (int N : {3, 4, 8}) {
+        const kernels::StepWeights w = kernels::StepWeights::uniform(N, 0.0, sign);
+        // Pixel i shows the phase (i % 5)·π/2 (the fifth: a flat pixel); 200 pixels, so every
+        // vector loop and its tail see each case.
+        const int n = 203;
+        std::vector<std::vector<uchar>> f(N, std::vector<uchar>(n));
+        for (int i = 0; i < n; ++i)
+            for (int k = 0; k < N; ++k) {
+                const int q = i % 5;
+                const double v = q == 4 ? 128 : 128 + 100 * std::cos(q * CV_PI / 2 - sign * 2 * CV_PI * k / N);
+                f[k][i] = static_cast<uchar>(std::lround(v));
+            }
+        std::vector<const uchar*> rows(N);
+        for (int k = 0; k < N; ++k) rows[k] = f[k].data();
+        for (simd::Level level : levels()) {
+            simd::setMaxLevel(level);
+            std::vector<float> fine(n), cue(n), amp(n);
+            kernels::phaseGroupRow(rows.data(), w, n, fine.data(), amp.data(), nullptr, nullptr);
+            kernels::cuePhaseGroupRow(rows.data(), w, n, cue.data(), nullptr);
+            for (int i = 0; i < n; ++i) {
+                const int q = i % 5;
+                for (const auto& [name, phase, tol] : {std::tuple{"fine", fine[i], 1e-5f}, std::tuple{"cue", cue[i], 5e-3f}}) {
+                    EXPECT_TRUE(phase >= 0.f && phase < kernels::kTwoPi)
+                        << name << ", " << N << " steps, sign " << sign << ", " << simd::levelName(level) << ", pixel "
+                        << i << ": " << phase;
+                    if (q == 4) continue;  // flat: any angle in range
+                    float d = std::abs(phase - static_cast<float>(q * CV_PI / 2));
+                    d = std::min(d, kernels::kTwoPi - d);
+                    // The frames are rounded to bytes, so 3 steps do not cancel exactly.
+                    EXPECT_LT(d, N == 3 ? 0.01f : tol)
+                        << name << ", " << N << " steps, sign " << sign << ", " << simd::levelName(level) << ", pixel " << i;
+                }
+            }
         }
     }
 }
