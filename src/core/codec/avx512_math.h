@@ -1,23 +1,25 @@
 // AVX-512 helpers for the hand-written row kernels (16 pixels per vector), the counterparts of
 // avx2_math.h. Each is compiled for that target only and always inlined, so it may only be
-// called from a function that is itself compiled for it (kSlAvx512Target) and is reached
-// through a run-time check (simd::activeLevel() >= 2).
+// called from a function that is itself compiled for it (SL_AVX512_TARGET, or inside an
+// SL_AVX512_BEGIN … SL_AVX512_END region) and is reached through a run-time check
+// (simd::activeLevel() >= 2).
 #pragma once
 
 #include "core/codec/avx2_math.h"
+#include "core/util/simd_dispatch.h"
 
 #if defined(SL_HAVE_AVX2_KERNELS)
 
-#define SL_AVX512_TARGET "avx512f,avx512bw,avx512vl,avx512dq,avx2,fma,prefer-vector-width=512"
 #define SL_AVX512_INLINE __attribute__((target(SL_AVX512_TARGET), always_inline)) inline
+#define SL_AVX512_PRAGMA_(x) _Pragma(#x)
+#define SL_AVX512_PRAGMA(x) SL_AVX512_PRAGMA_(x)
 // A region of AVX-512 code: every function defined between SL_AVX512_BEGIN and SL_AVX512_END is
 // compiled for that target, with floating-point contraction. GCC 12's <avx512fintrin.h> seeds
 // its unmasked forms with a self-initialised "undefined" vector, which -Wmaybe-uninitialized
 // reports wherever they are inlined; the region silences that one warning.
-#define SL_AVX512_BEGIN                                                                               \
-    _Pragma("GCC push_options")                                                                       \
-    _Pragma("GCC target(\"avx512f,avx512bw,avx512vl,avx512dq,avx2,fma,prefer-vector-width=512\")") \
-    _Pragma("GCC optimize(\"fp-contract=fast\")") _Pragma("GCC diagnostic push")                    \
+#define SL_AVX512_BEGIN                                                                             \
+    _Pragma("GCC push_options") SL_AVX512_PRAGMA(GCC target(SL_AVX512_TARGET))                      \
+    _Pragma("GCC optimize(\"fp-contract=fast\")") _Pragma("GCC diagnostic push")                  \
     _Pragma("GCC diagnostic ignored \"-Wmaybe-uninitialized\"")
 #define SL_AVX512_END _Pragma("GCC diagnostic pop") _Pragma("GCC pop_options")
 

@@ -144,11 +144,10 @@ __attribute__((noinline)) void phaseGroupFixedV(const uchar* const* rowsIn, cons
     const VF ampScale = splat(kAmpSq ? w.ampScale * w.ampScale : w.ampScale);
     int i = 0;
     for (; i + 4 * kW <= n; i += 4 * kW) {
-        // Software prefetch two rows ahead (see avx2::prefetchAhead), once per 64 pixels.
+        // Software prefetch two rows ahead (see avx2::prefetchAhead), once per 64 pixels: every
+        // step of 16 lanes, every other step of 8.
         if ((i & 63) == 0)
-            for (int k = 0; k < N; ++k) __builtin_prefetch(r[k] + i + 4096);
-        if (kW * 4 > 64)
-            for (int k = 0; k < N; ++k) __builtin_prefetch(r[k] + i + 64 + 4096);
+            for (int k = 0; k < N; ++k) __builtin_prefetch(r[k] + i + avx2::kPrefetchAhead);
         phaseGroupBlocks<N, kAmp, kMean, kPairs, kCoarse, 4, kQuad, kAmpSq>(r, cw, sw, aw, ampScale, i, phase, amp,
                                                                             mean);
     }

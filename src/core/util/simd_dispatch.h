@@ -41,12 +41,16 @@ inline int activeLevel() { return detail::gLevel.load(std::memory_order_relaxed)
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 
+// The instruction sets of the AVX-512 level (the dispatcher's builds and the hand-written
+// kernels of codec/avx512_math.h alike).
+#define SL_AVX512_TARGET "avx512f,avx512bw,avx512vl,avx512dq,avx2,fma,prefer-vector-width=512"
+
 #define SL_SIMD_DISPATCH(ret, name, params, args)                                              \
     _Pragma("GCC push_options") _Pragma("GCC optimize(\"fp-contract=fast\")")                \
         __attribute__((target("avx2,fma"))) static ret name##_avx2 params {                 \
         return name##Body args;                                                               \
     }                                                                                        \
-    __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma,prefer-vector-width=512"))) \
+    __attribute__((target(SL_AVX512_TARGET)))                                                 \
         static ret name##_avx512 params { return name##Body args; }                          \
     _Pragma("GCC pop_options") static ret name##_base params { return name##Body args; }     \
     ret name params {                                                                        \
@@ -58,7 +62,7 @@ inline int activeLevel() { return detail::gLevel.load(std::memory_order_relaxed)
 // function with the same parameters, defined before the macro; see codec/avx2_math.h).
 #define SL_SIMD_DISPATCH_HAND_AVX2(ret, name, params, args)                                    \
     _Pragma("GCC push_options") _Pragma("GCC optimize(\"fp-contract=fast\")")                \
-    __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma,prefer-vector-width=512"))) \
+    __attribute__((target(SL_AVX512_TARGET)))                                                 \
         static ret name##_avx512 params { return name##Body args; }                          \
     _Pragma("GCC pop_options") static ret name##_base params { return name##Body args; }     \
     ret name params {                                                                        \
