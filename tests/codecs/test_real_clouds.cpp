@@ -47,6 +47,59 @@ TEST(RealClouds, Skull2x3AndGrayCodeCloudsAgree) {
     EXPECT_LE(median, 0.5f);
 }
 
+// skull_3ps, the held-back PhaseShift3 capture, is byte-identical to frames 3-5 of skull_2x3
+// (spec §4.2), and PhaseShift3FastWrap's patterns are the same up to rounding. So both decoders
+// must reproduce the skull from those three real frames alone: the one-period phase against the
+// 2x3 decode's columns (median within 0.5 % of the width, i.e. 9 px at 1824, nothing beyond a
+// tenth of the width but the wrap at the screen's edge, median signed difference within 0.1 %),
+// and the cloud against the 2x3 cloud. Measured: median |Δu| 6.6 px (signed −0.04 px), the
+// camera noise through one 1824 px period; point distance 2.9 mm.
+TEST(RealClouds, Skull3psFromThe2x3CueFramesFollowsThe2x3Decode) {
+    SL_REQUIRE_EXAMPLE_DATA();
+    const CalibrationData cal = CalibrationData::load(examplePath("calibration/calibration.xml"));
+    const Triangulator tri(cal);
+    const CodecParams params{cal.screenResX, cal.screenResY, CodecDir::Horizontal};
+    const FrameSequence all = readFrameSequence(examplePath("skull_2x3"));
+    ASSERT_EQ(all.size(), 6u);
+    const FrameSequence three(all.begin() + 3, all.end());
+    const DecodedMaps ref = CodecRegistry::instance().createDecoder("PhaseShift2x3", params)->decode(all);
+    const PointCloud refCloud = tri.triangulate(ref);
+    const double W = cal.screenResX;
+    for (const std::string name : {"PhaseShift3", "PhaseShift3FastWrap"}) {
+        const DecodedMaps got = CodecRegistry::instance().createDecoder(name, params)->decode(three);
+        const PointCloud cloud = tri.triangulate(got);
+        std::vector<float> du, ds, dp;
+        long refValid = 0, gross = 0;
+        for (int y = 0; y < ref.up.rows; ++y)
+            for (int x = 0; x < ref.up.cols; ++x) {
+                if (!ref.mask.at<uchar>(y, x)) continue;
+                ++refValid;
+                if (!got.mask.at<uchar>(y, x)) continue;
+                const float d = std::abs(got.up.at<float>(y, x) - ref.up.at<float>(y, x));
+                du.push_back(d);
+                ds.push_back(got.up.at<float>(y, x) - ref.up.at<float>(y, x));
+                gross += d > 0.1 * W;
+                const cv::Vec3f p = cloud.xyz.at<cv::Vec3f>(y, x), q = refCloud.xyz.at<cv::Vec3f>(y, x);
+                if (std::isfinite(p[2]) && std::isfinite(q[2])) dp.push_back(static_cast<float>(cv::norm(p - q)));
+            }
+        ASSERT_FALSE(du.empty()) << name << " decoded nothing";
+        ASSERT_FALSE(dp.empty()) << name << " triangulated nothing";
+        std::nth_element(du.begin(), du.begin() + du.size() / 2, du.end());
+        std::nth_element(dp.begin(), dp.begin() + dp.size() / 2, dp.end());
+        std::nth_element(ds.begin(), ds.begin() + ds.size() / 2, ds.end());
+        const double coverage = double(du.size()) / refValid, share = double(gross) / du.size();
+        std::printf("[ real data ] skull_3ps %-20s coverage %.3f, median |dup| %.2f px (signed %+.2f), beyond %.0f px %.5f, "
+                    "median point distance %.3f mm\n",
+                    name.c_str(), coverage, du[du.size() / 2], ds[ds.size() / 2], 0.1 * W, share, dp[dp.size() / 2]);
+        EXPECT_GE(coverage, 0.95) << name;
+        EXPECT_LE(du[du.size() / 2], 0.005 * W) << name;
+        EXPECT_LE(std::abs(ds[ds.size() / 2]), 0.001 * W) << name << ": biased columns";
+        // About 0.44 mm of depth per projector column on the skull: the 9 px bound is 4 mm.
+        EXPECT_LE(dp[dp.size() / 2], 4.0) << name << ": cloud";
+        EXPECT_LE(share, 0.002) << name;
+    }
+}
+
 // Every shipped codec, decoded from its own patterns rendered through the real capture's geometry:
 // each camera pixel of skull_2x3 sees the projector column its PhaseShift2x3 decode gives, with
 // a gain from its measured amplitude (dark background and shadows stay dark), an ambient of 8
