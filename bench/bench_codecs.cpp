@@ -147,13 +147,15 @@ void run(benchmark::State& state, const std::string& codec, sl::CodecDir dir, bo
     cv::setNumThreads(-1);
 }
 
-// Triangulation alone (PhaseShift2x3 maps), without and with projector-distortion refinement.
-void triangulateOnly(benchmark::State& state, bool correct, int threads) {
+// Triangulation alone, without and with projector-distortion correction: the skull's
+// PhaseShift2x3 maps (13 % of the pixels valid, an object before a dark background) and the
+// synthetic surface's PhaseShiftNStep maps (69 % valid).
+void triangulateOnly(benchmark::State& state, const std::string& codec, bool correct, int threads) {
     cv::setNumThreads(threads);
     Fixture& fx = fixture();
     auto dec = sl::CodecRegistry::instance().createDecoder(
-        "PhaseShift2x3", {fx.cal.screenResX, fx.cal.screenResY, sl::CodecDir::Horizontal});
-    const sl::DecodedMaps maps = dec->decode(fx.frames("PhaseShift2x3", sl::CodecDir::Horizontal));
+        codec, {fx.cal.screenResX, fx.cal.screenResY, sl::CodecDir::Horizontal});
+    const sl::DecodedMaps maps = dec->decode(fx.frames(codec, sl::CodecDir::Horizontal));
     sl::TriangulatorOptions opt;
     opt.correctProjectorDistortion = correct;
     const sl::Triangulator tri(fx.cal, opt);
@@ -194,15 +196,16 @@ int main(int argc, char** argv) {
             run(s, name, sl::CodecDir::Horizontal, false, 1, 2.2);
         })->Unit(benchmark::kMillisecond)->UseRealTime();
     }
-    for (bool correct : {false, true})
-        for (int threads : {1, cores}) {
-            const std::string label = std::string("Triangulate/PhaseShift2x3/h/") +
-                                      (correct ? "projector-distortion" : "plain") +
-                                      "/threads:" + std::to_string(threads);
-            benchmark::RegisterBenchmark(label.c_str(), [=](benchmark::State& s) {
-                triangulateOnly(s, correct, threads);
-            })->Unit(benchmark::kMillisecond)->UseRealTime();
-        }
+    for (const char* codec : {"PhaseShift2x3", "PhaseShiftNStep"})
+        for (bool correct : {false, true})
+            for (int threads : {1, cores}) {
+                const std::string label = std::string("Triangulate/") + codec + "/h/" +
+                                          (correct ? "projector-distortion" : "plain") +
+                                          "/threads:" + std::to_string(threads);
+                benchmark::RegisterBenchmark(label.c_str(), [=](benchmark::State& s) {
+                    triangulateOnly(s, codec, correct, threads);
+                })->Unit(benchmark::kMillisecond)->UseRealTime();
+            }
     benchmark::Initialize(&argc, argv);
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();

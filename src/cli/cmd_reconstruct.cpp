@@ -53,7 +53,10 @@ void writeCoordinate(const std::string& path, const cv::Mat& coord, const cv::Ma
 
 int runReconstruct(const Args& args) {
     args.allowOnly({"codec", "dir", "calibration", "frames", "out", "up", "vp", "mask", "shading",
-                    "correct-projector-distortion", "repeat", "threads"});
+                    "correct-projector-distortion", "ignore-projector-distortion", "repeat",
+                    "threads"});
+    if (args.flag("correct-projector-distortion") && args.flag("ignore-projector-distortion"))
+        throw UsageError{"--correct-projector-distortion and --ignore-projector-distortion exclude each other"};
     const int repeat = args.getInt("repeat", 1);
     if (repeat < 1 || repeat > 1000) throw UsageError{"option --repeat expects 1..1000"};
     if (args.has("threads")) {
@@ -83,8 +86,13 @@ int runReconstruct(const Args& args) {
                          toString(dir) + ", calibration '" + calPath + "')");
     }
 
+    // The projector's lens distortion is corrected whenever the calibration has one, as in the
+    // application's default: ignoring a kp of −0.02 (the virtual rig's) bends a plane by
+    // millimetres. --ignore-projector-distortion gives the original's camera-only triangulation
+    // (spec §2.2).
     TriangulatorOptions topt;
-    topt.correctProjectorDistortion = args.flag("correct-projector-distortion");
+    const bool distorted = cv::norm(cal.kp) > 0;
+    topt.correctProjectorDistortion = distorted && !args.flag("ignore-projector-distortion");
     t0 = Clock::now();
     const Triangulator triangulator(cal, topt);
     const double setupMs = msSince(t0);
@@ -142,8 +150,9 @@ int runReconstruct(const Args& args) {
     std::printf("decode:        %.2f ms (%d thread%s, %s kernels%s)\n", decodeMs, cv::getNumThreads(),
                 cv::getNumThreads() == 1 ? "" : "s",
                 simd::levelName(simd::maxLevel()), timing.c_str());
-    std::printf("triangulate:   %.2f ms (ray table %.0f ms, once per calibration)\n", triMs,
-                setupMs);
+    std::printf("triangulate:   %.2f ms (ray table %.0f ms, once per calibration), projector distortion %s\n",
+                triMs, setupMs,
+                !distorted ? "none in the calibration" : topt.correctProjectorDistortion ? "corrected" : "ignored");
     std::printf("wrote:         %s (%.0f ms)\n", out.c_str(), writeMs);
     return kOk;
 }
@@ -152,7 +161,7 @@ SL_CLI_COMMAND({"reconstruct", "decode a frame folder and triangulate a point cl
                 "usage: slstudio-cli reconstruct --calibration FILE --frames DIR --out FILE.ply|.pcd\n"
                 "                                [--codec C] [--dir h|v|both] [--up FILE] [--vp FILE]\n"
                 "                                [--mask FILE] [--shading FILE]\n"
-                "                                [--correct-projector-distortion] [--repeat N] [--threads N]\n\n"
+                "                                [--ignore-projector-distortion] [--repeat N] [--threads N]\n\n"
                 "  --codec C         codec the frames were captured with (default PhaseShift2x3)\n"
                 "  --dir D           h (default), v or both\n"
                 "  --calibration F   calibration.xml (its screenResX/Y define the pattern space)\n"
@@ -160,12 +169,14 @@ SL_CLI_COMMAND({"reconstruct", "decode a frame folder and triangulate a point cl
                 "  --out FILE        .ply (binary, valid points) or .pcd (binary, organised)\n"
                 "  --up/--vp FILE    decoded coordinates: .tif = 32-bit float, else 8-bit image\n"
                 "  --mask/--shading FILE   8-bit images of the mask and the shading\n"
-                "  --correct-projector-distortion   use the calibration's kp as well\n"
+                "  --ignore-projector-distortion    triangulate without the calibration's kp, as the\n"
+                "                    original did (kp is used by default when it is non-zero;\n"
+                "                    --correct-projector-distortion is accepted and is the default)\n"
                 "  --repeat N        decode and triangulate N times; times are the median after the\n"
                 "                    first (cold) call\n"
                 "  --threads N       worker threads (default: all cores)\n\n"
                 "Exit codes: 0 ok, 1 no valid points, 2 usage, 3 bad input, 4 output failed.\n",
-                {"correct-projector-distortion"}, runReconstruct});
+                {"correct-projector-distortion", "ignore-projector-distortion"}, runReconstruct});
 
 }  // namespace
 }  // namespace sl::cli

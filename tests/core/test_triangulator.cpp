@@ -1,6 +1,7 @@
 // Triangulator against analytic ground truth: a plane seen through a distorted camera lens,
 // projector coordinates computed by projecting the true points.
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
@@ -109,20 +110,35 @@ INSTANTIATE_TEST_SUITE_P(Directions, TriangulatorPlane,
                          });
 
 TEST(Triangulator, ProjectorDistortionIsCorrectedWhenAsked) {
-    for (int mode = 0; mode < 3; ++mode) {
+    // Modes: both directions, up only, vp only, and up only through the full Brown model
+    // (k1, k2, k3 and both tangential terms).
+    for (int mode = 0; mode < 4; ++mode) {
         CalibrationData cal = makeRig(-0.1, -0.15);
         // vp alone only measures depth with a vertical baseline component.
         if (mode == 2) cal.Tp = {10, 150, 20};
+        if (mode == 3) cal.kp = {-0.15, 0.1, 0.002, -0.0015, -0.02};
         Truth t = planeTruth(cal, cv::normalize(cv::Vec3d(0.0, 0.1, 1)), 600);
         DecodedMaps maps = t.maps;
-        if (mode == 1) maps.vp.release();
+        if (mode == 1 || mode == 3) maps.vp.release();
         if (mode == 2) maps.up.release();
         TriangulatorOptions opt;
         const double uncorrected = maxError(Triangulator(cal, opt).triangulate(maps), t.xyz);
         opt.correctProjectorDistortion = true;
         const double corrected = maxError(Triangulator(cal, opt).triangulate(maps), t.xyz);
+        std::printf("mode %d: largest error %.5f mm uncorrected, %.5f mm corrected\n", mode, uncorrected,
+                    corrected);
         EXPECT_GT(uncorrected, 0.5) << "mode " << mode;  // the distortion matters here
         EXPECT_LT(corrected, 0.02) << "mode " << mode;
+        if (mode == 1 || mode == 3) {
+            // The up-only correction is Newton's method on the depth: one step takes the error
+            // from tens of millimetres to about one (measured 1.0 and 0.7 mm), the default
+            // second step to a few micrometres (1.7 and 1.1 µm): quadratic convergence.
+            opt.projectorDistortionIterations = 1;
+            const double onePass = maxError(Triangulator(cal, opt).triangulate(maps), t.xyz);
+            std::printf("mode %d: one pass %.5f mm\n", mode, onePass);
+            EXPECT_LT(onePass, 2.0) << "mode " << mode;
+            EXPECT_LT(corrected, onePass / 100) << "mode " << mode;
+        }
     }
 }
 

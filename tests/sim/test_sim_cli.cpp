@@ -153,3 +153,37 @@ TEST(SimCli, AccuracyWritesATableRowPerCodecAndDirection) {
     EXPECT_EQ(std::distance(fs::directory_iterator(dir + "/sub"), fs::directory_iterator()), 1);
     EXPECT_EQ(test::runCommand(cli() + " accuracy --codec NoSuchCodec", &log), 2);
 }
+
+// The virtual rig's projector has lens distortion (kp k1 = −0.02): `reconstruct` corrects it by
+// default, as the application does, and --ignore-projector-distortion gives the original's
+// camera-only triangulation, which bends the surface by millimetres at the image edges.
+TEST(SimCli, ReconstructCorrectsTheProjectorDistortionByDefault) {
+    const std::string dir = test::makeTempDir("kpcli");
+    const std::string out = dir + "/out";
+    std::string log;
+    ASSERT_EQ(test::runCommand(cli() + " simulate --codec PhaseShiftNStep --scene " + writeScene(dir) + " --out " + out,
+                               &log),
+              0)
+        << log;
+    const std::string base = cli() + " reconstruct --codec PhaseShiftNStep --calibration " + out +
+                             "/calibration.xml --frames " + out;
+    ASSERT_EQ(test::runCommand(base + " --out " + dir + "/a.pcd", &log), 0) << log;
+    EXPECT_NE(log.find("projector distortion corrected"), std::string::npos) << log;
+    ASSERT_EQ(test::runCommand(base + " --ignore-projector-distortion --out " + dir + "/b.pcd", &log), 0) << log;
+    EXPECT_NE(log.find("projector distortion ignored"), std::string::npos) << log;
+    EXPECT_EQ(test::runCommand(base + " --ignore-projector-distortion --correct-projector-distortion --out " + dir +
+                                   "/c.pcd",
+                               &log),
+              2)
+        << log;
+    std::string a, b;
+    ASSERT_EQ(test::runCommand(cli() + " evaluate --cloud " + dir + "/a.pcd --truth " + out, &a), 0) << a;
+    ASSERT_EQ(test::runCommand(cli() + " evaluate --cloud " + dir + "/b.pcd --truth " + out, &b), 0) << b;
+    std::printf("[ kp ] corrected: rms %.3f mm, outliers %.2f %%; ignored: rms %.3f mm, outliers %.2f %%\n",
+                valueOf(a, "rms_mm"), valueOf(a, "outlier_percent"), valueOf(b, "rms_mm"),
+                valueOf(b, "outlier_percent"));
+    // NStep's noise on this scene is about 0.1 mm (docs/accuracy.md).
+    EXPECT_LT(valueOf(a, "rms_mm"), 0.3) << a;
+    EXPECT_LT(valueOf(a, "outlier_percent"), 0.5) << a;
+    EXPECT_GT(valueOf(b, "rms_mm"), 3 * valueOf(a, "rms_mm")) << b;
+}

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -352,56 +353,62 @@ struct ProjectorModel {
     float k1, k2, p1, p2, k3;
 };
 
-// The pass count is a template parameter so that the pixel loop is the innermost loop and
-// gets vectorised.
+// Up-only triangulation with projector-distortion correction, one fused pass over a row. The
+// measured column u is a distorted projector coordinate: the point on the ray X = z·d is the one
+// whose projection, distorted, has column u. Starting from the plane of u taken as ideal, each
+// pass is a Newton step on z of f(z) = column(distort(project(z·d))) − u, with the exact
+// derivative (the chain through the projection and the Brown model): quadratic convergence, two
+// divisions per step and no inner undistortion loop. Branch-free over every pixel of the row
+// (masked ones are computed and dropped), which vectorises; the pass count is a template
+// parameter so that the pixel loop is the innermost loop.
 template <int kPasses>
-SL_SIMD_INLINE void refineUpRowT(int n, const float* __restrict dx, const float* __restrict dy,
-                                const float* __restrict up, float* __restrict z,
-                                ProjectorModel m, PlaneCoeffs k) {
+SL_SIMD_INLINE void correctedPlaneRowT(const float* __restrict rays, const float* __restrict up,
+                                       const uchar* __restrict mask, int n, const ProjectorModel& m,
+                                       const PlaneCoeffs& k, float zmin, float zmax, float* __restrict out) {
     for (int i = 0; i < n; ++i) {
-        float zi = z[i];
-        const float X0 = dx[i], X1 = dy[i];
+        const float X0 = rays[2 * i], X1 = rays[2 * i + 1], c0 = up[i];
+        const float a = k.a0 * X0 + k.a1 * X1 + k.a2, b = k.b0 * X0 + k.b1 * X1 + k.b2;
+        float zi = -(k.a3 + c0 * k.b3) / (a + c0 * b);
+        // The ray's direction in the projector frame: P(z) = A·z + t.
+        const float A0 = m.r[0] * X0 + m.r[1] * X1 + m.r[2];
+        const float A1 = m.r[3] * X0 + m.r[4] * X1 + m.r[5];
+        const float A2 = m.r[6] * X0 + m.r[7] * X1 + m.r[8];
 #pragma GCC unroll 4
         for (int pass = 0; pass < kPasses; ++pass) {
-            // Predicted distorted projector row of the current point.
-            const float px = m.r[0] * X0 * zi + m.r[1] * X1 * zi + m.r[2] * zi + m.t[0];
-            const float py = m.r[3] * X0 * zi + m.r[4] * X1 * zi + m.r[5] * zi + m.t[1];
-            const float pz = m.r[6] * X0 * zi + m.r[7] * X1 * zi + m.r[8] * zi + m.t[2];
-            const float xn = px / pz, yn = py / pz;
+            const float ipz = 1.f / (A2 * zi + m.t[2]);
+            const float xn = (A0 * zi + m.t[0]) * ipz, yn = (A1 * zi + m.t[1]) * ipz;
+            const float dxn = (A0 - xn * A2) * ipz, dyn = (A1 - yn * A2) * ipz;  // d/dz
             const float r2 = xn * xn + yn * yn;
             const float rad = 1.f + r2 * (m.k1 + r2 * (m.k2 + r2 * m.k3));
+            const float radp = m.k1 + r2 * (2.f * m.k2 + 3.f * m.k3 * r2);  // d rad / d r2
+            const float xd = xn * rad + 2.f * m.p1 * xn * yn + m.p2 * (r2 + 2.f * xn * xn);
             const float yd = yn * rad + m.p1 * (r2 + 2.f * yn * yn) + 2.f * m.p2 * xn * yn;
-            // Distorted normalised pair: measured column, predicted row.
-            const float xdm = (up[i] - m.cx - m.s * yd) / m.fx;
-            float xu = xdm, yu = yd;
-#pragma GCC unroll 4
-            for (int it = 0; it < 4; ++it) {
-                const float q2 = xu * xu + yu * yu;
-                const float inv = 1.f / (1.f + q2 * (m.k1 + q2 * (m.k2 + q2 * m.k3)));
-                const float tx = 2.f * m.p1 * xu * yu + m.p2 * (q2 + 2.f * xu * xu);
-                const float ty = m.p1 * (q2 + 2.f * yu * yu) + 2.f * m.p2 * xu * yu;
-                xu = (xdm - tx) * inv;
-                yu = (yd - ty) * inv;
-            }
-            const float c = m.fx * xu + m.s * yu + m.cx;  // ideal column
-            const float den = (k.a0 * X0 + k.a1 * X1 + k.a2) + c * (k.b0 * X0 + k.b1 * X1 + k.b2);
-            zi = -(k.a3 + c * k.b3) / den;
+            const float cross = 2.f * (xn * yn * radp + m.p1 * xn + m.p2 * yn);  // ∂xd/∂yn = ∂yd/∂xn
+            const float xdx = rad + 2.f * xn * xn * radp + 2.f * m.p1 * yn + 6.f * m.p2 * xn;
+            const float ydy = rad + 2.f * yn * yn * radp + 6.f * m.p1 * yn + 2.f * m.p2 * xn;
+            const float dxd = xdx * dxn + cross * dyn, dyd = cross * dxn + ydy * dyn;
+            const float f = m.fx * xd + m.s * yd + m.cx - c0;
+            zi -= f / (m.fx * dxd + m.s * dyd);
         }
-        z[i] = zi;
+        const bool ok = (mask[i] != 0) & (zi > zmin) & (zi < zmax);  // false for NaN too
+        out[3 * i] = ok ? zi * X0 : kNaN;
+        out[3 * i + 1] = ok ? zi * X1 : kNaN;
+        out[3 * i + 2] = ok ? zi : kNaN;
     }
 }
-SL_SIMD_INLINE void refineUpRowBody(int passes, int n, const float* dx, const float* dy, const float* up, float* z,
-                                    const ProjectorModel& m, const PlaneCoeffs& k) {
+SL_SIMD_INLINE void correctedPlaneRowBody(int passes, const float* rays, const float* up, const uchar* mask, int n,
+                                          const ProjectorModel& m, const PlaneCoeffs& k, float zmin, float zmax,
+                                          float* out) {
     switch (passes) {
-        case 1: return refineUpRowT<1>(n, dx, dy, up, z, m, k);
-        case 2: return refineUpRowT<2>(n, dx, dy, up, z, m, k);
-        default: return refineUpRowT<3>(n, dx, dy, up, z, m, k);
+        case 1: return correctedPlaneRowT<1>(rays, up, mask, n, m, k, zmin, zmax, out);
+        case 2: return correctedPlaneRowT<2>(rays, up, mask, n, m, k, zmin, zmax, out);
+        default: return correctedPlaneRowT<3>(rays, up, mask, n, m, k, zmin, zmax, out);
     }
 }
-SL_SIMD_DISPATCH(void, refineUpRow,
-                 (int passes, int n, const float* dx, const float* dy, const float* up, float* z,
-                  const ProjectorModel& m, const PlaneCoeffs& k),
-                 (passes, n, dx, dy, up, z, m, k))
+SL_SIMD_DISPATCH(void, correctedPlaneRow,
+                 (int passes, const float* rays, const float* up, const uchar* mask, int n, const ProjectorModel& m,
+                  const PlaneCoeffs& k, float zmin, float zmax, float* out),
+                 (passes, rays, up, mask, n, m, k, zmin, zmax, out))
 
 }  // namespace
 
@@ -430,6 +437,37 @@ cv::Mat rayKnots(const cv::Mat& rays, const CalibrationData& cal) {
         }
     }
     return worst <= kRayKnotTolerance ? knots : cv::Mat();
+}
+
+// correctedPlaneRow over the runs of 64-pixel chunks that hold a valid pixel; the others are
+// written as NaN without the Newton steps. A scanned object in front of a dark background
+// leaves most chunks empty.
+void correctedRowRuns(int passes, const float* rays, const float* up, const uchar* mask, int n,
+                      const ProjectorModel& m, const PlaneCoeffs& k, float zmin, float zmax, float* out) {
+    constexpr int kChunk = 64;
+    auto anyValid = [&](int x0) {
+        const int x1 = std::min(n, x0 + kChunk);
+        uint64_t acc = 0;
+        int x = x0;
+        for (; x + 8 <= x1; x += 8) {
+            uint64_t v;
+            std::memcpy(&v, mask + x, 8);
+            acc |= v;
+        }
+        for (; x < x1; ++x) acc |= mask[x];
+        return acc != 0;
+    };
+    int x = 0;
+    while (x < n) {
+        const int start = x;
+        const bool valid = anyValid(x);
+        while (x < n && anyValid(x) == valid) x = std::min(n, x + kChunk);
+        if (valid)
+            correctedPlaneRow(passes, rays + 2 * start, up + start, mask + start, x - start, m, k, zmin, zmax,
+                              out + 3 * start);
+        else
+            std::fill(out + 3 * start, out + 3 * x, kNaN);
+    }
 }
 
 struct Triangulator::Impl {
@@ -461,18 +499,9 @@ struct Triangulator::Impl {
     }
 
     void correctRow(int y, const DecodedMaps& maps, float* out) const;
-    // Compacted valid pixels of one row; allocated once per parallel chunk, reused per row.
     struct KnotScratch {
         std::vector<float> dx, dy;  // rays of one row from the knots
     };
-    struct RowScratch {
-        std::vector<float> dx, dy, u, z;
-        std::vector<int> idx;
-        void clear() {
-            dx.clear(), dy.clear(), u.clear(), z.clear(), idx.clear();
-        }
-    };
-    void correctUpRow(int y, const float* up, float* out, RowScratch& scratch) const;
     ProjectorModel model;
 };
 
@@ -530,34 +559,6 @@ PointCloud Triangulator::triangulate(const DecodedMaps& maps) const {
     PointCloud out;
     triangulate(maps, out);
     return out;
-}
-
-void Triangulator::Impl::correctUpRow(int y, const float* up, float* out,
-                                      RowScratch& scratch) const {
-    const cv::Vec2f* ray = rays.ptr<cv::Vec2f>(y);
-    const int w = rays.cols;
-    scratch.clear();
-    auto& [dx, dy, u, z, idx] = scratch;
-    for (int x = 0; x < w; ++x)
-        if (std::isfinite(out[3 * x + 2])) {
-            idx.push_back(x);
-            dx.push_back(ray[x][0]);
-            dy.push_back(ray[x][1]);
-            u.push_back(up[x]);
-            z.push_back(out[3 * x + 2]);
-        }
-    const int n = static_cast<int>(idx.size());
-    {
-        const int passes = std::clamp(opt.projectorDistortionIterations, 1, 3);
-        refineUpRow(passes, n, dx.data(), dy.data(), u.data(), z.data(), model, planeU);
-    }
-    for (size_t i = 0; i < idx.size(); ++i) {
-        const int x = idx[i];
-        const bool ok = (z[i] > opt.minDepth) & (z[i] < opt.maxDepth);
-        out[3 * x] = ok ? z[i] * dx[i] : kNaN;
-        out[3 * x + 1] = ok ? z[i] * dy[i] : kNaN;
-        out[3 * x + 2] = ok ? z[i] : kNaN;
-    }
 }
 
 void Triangulator::Impl::correctRow(int y, const DecodedMaps& maps, float* out) const {
@@ -632,8 +633,8 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
     out.shading = maps.shading.empty() ? cv::Mat(size, CV_8U, cv::Scalar(255)) : maps.shading;
     const bool correct = m.opt.correctProjectorDistortion && m.projectorDistorted;
     cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& r) {
-        Impl::RowScratch scratch;
         Impl::KnotScratch knotRays;
+        const int passes = std::clamp(m.opt.projectorDistortionIterations, 1, 3);
         for (int y = r.start; y < r.end; ++y) {
             const float* rays = m.rays.ptr<float>(y);
             const uchar* mask = maps.mask.ptr<uchar>(y);
@@ -659,15 +660,12 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
                                       m.opt.maxDepth, o);
             }
             else if (hasU)
-                planeRow(rays, maps.up.ptr<float>(y), mask, size.width, m.planeU, m.opt.minDepth,
-                         m.opt.maxDepth, o);
+                correctedRowRuns(passes, rays, maps.up.ptr<float>(y), mask, size.width, m.model, m.planeU,
+                                 m.opt.minDepth, m.opt.maxDepth, o);
             else
                 planeRow(rays, maps.vp.ptr<float>(y), mask, size.width, m.planeV, m.opt.minDepth,
                          m.opt.maxDepth, o);
-            if (correct && hasU && !hasV)
-                m.correctUpRow(y, maps.up.ptr<float>(y), o, scratch);
-            else if (correct)
-                m.correctRow(y, maps, o);
+            if (correct && hasV) m.correctRow(y, maps, o);
         }
     });
 }
