@@ -361,7 +361,7 @@ struct ProjectorModel {
 // divisions per step and no inner undistortion loop. Branch-free over every pixel of the row
 // (masked ones are computed and dropped), which vectorises; the pass count is a template
 // parameter so that the pixel loop is the innermost loop.
-template <int kPasses>
+template <int kPasses, bool kRadialOnly>
 SL_SIMD_INLINE void correctedPlaneRowT(const float* __restrict rays, const float* __restrict up,
                                        const uchar* __restrict mask, int n, const ProjectorModel& m,
                                        const PlaneCoeffs& k, float zmin, float zmax, float* __restrict out) {
@@ -381,14 +381,24 @@ SL_SIMD_INLINE void correctedPlaneRowT(const float* __restrict rays, const float
             const float r2 = xn * xn + yn * yn;
             const float rad = 1.f + r2 * (m.k1 + r2 * (m.k2 + r2 * m.k3));
             const float radp = m.k1 + r2 * (2.f * m.k2 + 3.f * m.k3 * r2);  // d rad / d r2
-            const float xd = xn * rad + 2.f * m.p1 * xn * yn + m.p2 * (r2 + 2.f * xn * xn);
-            const float yd = yn * rad + m.p1 * (r2 + 2.f * yn * yn) + 2.f * m.p2 * xn * yn;
-            const float cross = 2.f * (xn * yn * radp + m.p1 * xn + m.p2 * yn);  // ∂xd/∂yn = ∂yd/∂xn
-            const float xdx = rad + 2.f * xn * xn * radp + 2.f * m.p1 * yn + 6.f * m.p2 * xn;
-            const float ydy = rad + 2.f * yn * yn * radp + 6.f * m.p1 * yn + 2.f * m.p2 * xn;
-            const float dxd = xdx * dxn + cross * dyn, dyd = cross * dxn + ydy * dyn;
-            const float f = m.fx * xd + m.s * yd + m.cx - c0;
-            zi -= f / (m.fx * dxd + m.s * dyd);
+            float f, df;
+            if (kRadialOnly) {
+                // No tangential terms and no skew: only the column matters.
+                const float xd = xn * rad;
+                const float dxd = (rad + 2.f * xn * xn * radp) * dxn + 2.f * xn * yn * radp * dyn;
+                f = m.fx * xd + m.cx - c0;
+                df = m.fx * dxd;
+            } else {
+                const float xd = xn * rad + 2.f * m.p1 * xn * yn + m.p2 * (r2 + 2.f * xn * xn);
+                const float yd = yn * rad + m.p1 * (r2 + 2.f * yn * yn) + 2.f * m.p2 * xn * yn;
+                const float cross = 2.f * (xn * yn * radp + m.p1 * xn + m.p2 * yn);  // ∂xd/∂yn = ∂yd/∂xn
+                const float xdx = rad + 2.f * xn * xn * radp + 2.f * m.p1 * yn + 6.f * m.p2 * xn;
+                const float ydy = rad + 2.f * yn * yn * radp + 6.f * m.p1 * yn + 2.f * m.p2 * xn;
+                const float dxd = xdx * dxn + cross * dyn, dyd = cross * dxn + ydy * dyn;
+                f = m.fx * xd + m.s * yd + m.cx - c0;
+                df = m.fx * dxd + m.s * dyd;
+            }
+            zi -= f / df;
         }
         const bool ok = (mask[i] != 0) & (zi > zmin) & (zi < zmax);  // false for NaN too
         out[3 * i] = ok ? zi * X0 : kNaN;
@@ -399,10 +409,17 @@ SL_SIMD_INLINE void correctedPlaneRowT(const float* __restrict rays, const float
 SL_SIMD_INLINE void correctedPlaneRowBody(int passes, const float* rays, const float* up, const uchar* mask, int n,
                                           const ProjectorModel& m, const PlaneCoeffs& k, float zmin, float zmax,
                                           float* out) {
+    if (m.p1 == 0.f && m.p2 == 0.f && m.s == 0.f) {
+        switch (passes) {
+            case 1: return correctedPlaneRowT<1, true>(rays, up, mask, n, m, k, zmin, zmax, out);
+            case 2: return correctedPlaneRowT<2, true>(rays, up, mask, n, m, k, zmin, zmax, out);
+            default: return correctedPlaneRowT<3, true>(rays, up, mask, n, m, k, zmin, zmax, out);
+        }
+    }
     switch (passes) {
-        case 1: return correctedPlaneRowT<1>(rays, up, mask, n, m, k, zmin, zmax, out);
-        case 2: return correctedPlaneRowT<2>(rays, up, mask, n, m, k, zmin, zmax, out);
-        default: return correctedPlaneRowT<3>(rays, up, mask, n, m, k, zmin, zmax, out);
+        case 1: return correctedPlaneRowT<1, false>(rays, up, mask, n, m, k, zmin, zmax, out);
+        case 2: return correctedPlaneRowT<2, false>(rays, up, mask, n, m, k, zmin, zmax, out);
+        default: return correctedPlaneRowT<3, false>(rays, up, mask, n, m, k, zmin, zmax, out);
     }
 }
 SL_SIMD_DISPATCH(void, correctedPlaneRow,
