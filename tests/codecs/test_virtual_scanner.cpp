@@ -132,11 +132,12 @@ INSTANTIATE_TEST_SUITE_P(Codecs, VirtualScannerAccuracy, ::testing::ValuesIn(cas
 // one-period code makes. Measured, of 0.66–0.87 M valid pixels: 0 for PhaseShift2x3, NStep,
 // Modulated, N, GrayCodeInverse, GrayCodePhaseShift, PhaseShift3, PhaseShift4, FastWrap and
 // 2p1 (the one-period codes had 770–2399 pixels a whole screen off, at the screen's edges,
-// before kernels::measureWrapNoise; 694–2422 without the blur); PhaseShiftHeterodyne 51 (190 before
-// its amplitude test), PhaseShiftMicro 179 (worst 145 px: its candidates are scored on the
-// same blurred mixture), FastRatio 3 (a noisy ramp), PhaseShift3Unwrap 1. Without the blur all
-// of them are at 0 (Micro 1). Not listed: GrayCode (spec-exact; 76 through this blur, whose
-// finest planes it cannot resolve) and PhaseShiftDescatter (its single-axis acos branch).
+// before kernels::measureWrapNoise; 694–2422 without the blur); PhaseShiftHeterodyne and
+// PhaseShiftMicro 0 with their island filter (kernels::IslandFilter; 51 pixels up to 1034 px
+// off and 179 up to 145 px off before it: specks of at most about 30 pixels that pass every
+// per-pixel test), FastRatio 3 (a noisy ramp), PhaseShift3Unwrap 1. Without the blur all of
+// them are at 0. Not listed: GrayCode (spec-exact; 76 through this blur, whose finest planes
+// it cannot resolve) and PhaseShiftDescatter (its single-axis acos branch).
 class DefocusedScene : public ::testing::TestWithParam<std::string> {};
 
 sim::VirtualScanner& defocusedScanner() {
@@ -148,11 +149,6 @@ sim::VirtualScanner& defocusedScanner() {
     return *s;
 }
 
-long outsideFootprintBound(const std::string& name) {
-    static const std::map<std::string, long> b = {{"PhaseShiftHeterodyne", 70}, {"PhaseShiftMicro", 230}};
-    const auto it = b.find(name);
-    return it == b.end() ? 10 : it->second;
-}
 
 TEST_P(DefocusedScene, BlurredEdgesDecodeWithinTheirFootprintOrAreMasked) {
     const std::string name = GetParam();
@@ -195,7 +191,7 @@ TEST_P(DefocusedScene, BlurredEdgesDecodeWithinTheirFootprintOrAreMasked) {
     std::printf("[ defocus ] %-22s %ld valid, %ld outside their footprint by > %.1f px (worst %.0f px)\n",
                 name.c_str(), valid, outside, gross, worst);
     ASSERT_GT(valid, 100000) << name;
-    EXPECT_LE(outside, outsideFootprintBound(name)) << name;
+    EXPECT_LE(outside, 10) << name;
 }
 
 std::vector<std::string> defocusCases() {

@@ -4,6 +4,7 @@
 
 #include "core/codec/avx2_math.h"
 #include "core/codec/avx512_math.h"
+#include "core/codec/islands.h"
 #include "core/codec/phase_chain.h"
 #include "core/error.h"
 #include "core/util/simd_dispatch.h"
@@ -315,6 +316,9 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
     // median of σ²/2·χ²₂): noiseW·lim0 = 20σ² keeps a clean pixel at the amplitude threshold
     // (B = 10, σ = 1.5) beyond three standard deviations of both amplitudes.
     const float ratio2 = 0.7f * 0.7f, noiseW = 20.0f / 9.2f;
+    // What the per-pixel tests let through at blurred depth edges decodes whole periods off its
+    // neighbours, in specks (kernels::IslandFilter): half the finest period separates them.
+    kernels::IslandFilter islands(out.coord, out.mask, 0.5f * L / per[0], kernels::kMinIslandArea);
     kernels::forRows(size.height, [&](int r0, int r1) {
         Scratch r(n, N);
         for (int y = r0; y < r1; ++y) {
@@ -323,8 +327,10 @@ AxisMaps PhaseShiftHeterodyneDecoder::decodeAxis(const cv::Mat* frames, const Co
             decodeRow(r, y, coord, m, out.shading.ptr<uchar>(y));
             residualMaskRow(coord, r.ph[1], r.ph[2], r.B, r.A, r.b2[1], r.b2[2], limit.offset, limit.slope, w2, w3,
                             fixedErr, ratio2, noiseW, n, m);
+            islands.addRow(r0, y);
         }
     });
+    islands.finish();
     return out;
 }
 

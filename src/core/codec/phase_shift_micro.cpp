@@ -10,6 +10,7 @@
 #include <immintrin.h>
 #endif
 
+#include "core/codec/islands.h"
 #include "core/codec/phase_kernels.h"
 #include "core/error.h"
 #include "core/util/shared_cache.h"
@@ -19,6 +20,9 @@ namespace sl {
 
 const double PhaseShiftMicroEncoder::kPitches[10] = {75.02, 70.00, 71.32, 72.47, 73.72,
                                                      76.23, 77.35, 78.40, 79.22, 80.00};
+namespace {
+constexpr float kMinPitch = 70.0f;  // the shortest of kPitches
+}  // namespace
 
 cv::Mat PhaseShiftMicroEncoder::axisPattern(int k, const CodecAxis& a) const {
     if (k < 3) return kernels::phaseRowPattern(a.length, -2.0 * CV_PI * k / 3, kPitches[0]);
@@ -820,6 +824,9 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
     // Rows are processed in chunks of 256 pixels, so that the passes' scratch (~25 kB) stays in
     // the L1 cache between them.
     constexpr int kChunk = 256;
+    // A pixel that mixes two surfaces can match a wrong column whole periods away; such pixels
+    // come in specks (kernels::IslandFilter), separated by half the shortest pitch.
+    kernels::IslandFilter islands(out.coord, out.mask, 0.5f * kMinPitch, kernels::kMinIslandArea);
     kernels::forRows(size.height, [&](int r0, int r1) {
         RowScratchMicro s(kChunk);
         for (int y = r0; y < r1; ++y) {
@@ -868,8 +875,10 @@ AxisMaps PhaseShiftMicroDecoder::decodeAxis(const cv::Mat* frames, const CodecAx
                     m[x] = good ? 255 : 0;
                 }
             }
+            islands.addRow(r0, y);
         }
     });
+    islands.finish();
     return out;
 }
 
