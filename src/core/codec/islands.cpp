@@ -8,51 +8,62 @@
 
 #include "core/util/simd_dispatch.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace sl::kernels {
 namespace {
 
-// Links of one row: h[x] = 1 where pixels x and x + 1 are valid and their coordinates within
-// maxStep (x < n − 1), v[x] = 1 where pixel x and the one above are (only with a row above).
-// Float-only selects keep the wide builds vectorised; a NaN coordinate links nothing.
-SL_SIMD_INLINE void linkRowBody(const float* __restrict c, const float* __restrict cAbove,
-                                const uchar* __restrict m, const uchar* __restrict mAbove, int n, float maxStep,
-                                uchar* __restrict h, uchar* __restrict v) {
+// Horizontal links of one row: h[x] = 1 where pixels x and x + 1 (x < n − 1) are valid and
+// their coordinates within maxStep; a NaN coordinate links nothing.
+SL_SIMD_INLINE void linkRowBody(const float* __restrict c, const uchar* __restrict m, int n, float maxStep,
+                                uchar* __restrict h) {
     for (int x = 0; x + 1 < n; ++x) {
-        const float a = m[x], b = m[x + 1];
-        const float ok = (std::fabs(c[x + 1] - c[x]) <= maxStep ? 1.f : 0.f) * (a > 0.f ? 1.f : 0.f) *
-                         (b > 0.f ? 1.f : 0.f);
-        h[x] = static_cast<uchar>(ok);
-    }
-    if (!cAbove) return;
-    for (int x = 0; x < n; ++x) {
-        const float a = m[x], b = mAbove[x];
-        const float ok = (std::fabs(c[x] - cAbove[x]) <= maxStep ? 1.f : 0.f) * (a > 0.f ? 1.f : 0.f) *
-                         (b > 0.f ? 1.f : 0.f);
-        v[x] = static_cast<uchar>(ok);
+        const float d = std::fabs(c[x + 1] - c[x]);
+        h[x] = static_cast<uchar>((d <= maxStep) & (m[x] != 0) & (m[x + 1] != 0));
     }
 }
-SL_SIMD_DISPATCH(void, linkRow,
-                 (const float* c, const float* cAbove, const uchar* m, const uchar* mAbove, int n, float maxStep,
-                  uchar* h, uchar* v),
-                 (c, cAbove, m, mAbove, n, maxStep, h, v))
+SL_SIMD_DISPATCH(void, linkRow, (const float* c, const uchar* m, int n, float maxStep, uchar* h),
+                 (c, m, n, maxStep, h))
 
-inline uint64_t load8(const uchar* p) {
-    uint64_t v;
-    std::memcpy(&v, p, 8);
-    return v;
+// Two vertically adjacent rows (coordinates and masks, the lower one first) and the step limit.
+struct RowPair {
+    const float *c, *cAbove;
+    const uchar *m, *mAbove;
+    float maxStep;
+    // Whether some pixel of [lo, hi) links to the one above; the first one usually does.
+    bool linked(int lo, int hi) const {
+        for (int x = lo; x < hi; ++x)
+            if (m[x] && mAbove[x] && std::fabs(c[x] - cAbove[x]) <= maxStep) return true;
+        return false;
+    }
+};
+RowPair pairOf(const cv::Mat& coord, const cv::Mat& mask, int y, float maxStep) {
+    return {coord.ptr<float>(y), coord.ptr<float>(y - 1), mask.ptr<uchar>(y), mask.ptr<uchar>(y - 1), maxStep};
 }
-inline bool hasZeroByte(uint64_t v) {
-    return ((v - 0x0101010101010101ull) & ~v & 0x8080808080808080ull) != 0;
-}
-// The first index in [x, end) whose byte is non-zero (end if none).
+
+// The first index in [x, end) whose byte is non-zero (end if none), 16 bytes per step.
 int nextNonZero(const uchar* p, int x, int end) {
-    while (x + 8 <= end && load8(p + x) == 0) x += 8;
+#if defined(__SSE2__)
+    const __m128i zero = _mm_setzero_si128();
+    for (; x + 16 <= end; x += 16) {
+        const int z = _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + x)), zero));
+        if (z != 0xffff) return x + __builtin_ctz(~z & 0xffff);
+    }
+#endif
     while (x < end && p[x] == 0) ++x;
     return x;
 }
-// The first index in [x, end) whose byte is zero (end if none).
+// The first index in [x, end) whose byte is zero (end if none), 16 bytes per step.
 int nextZero(const uchar* p, int x, int end) {
-    while (x + 8 <= end && !hasZeroByte(load8(p + x))) x += 8;
+#if defined(__SSE2__)
+    const __m128i zero = _mm_setzero_si128();
+    for (; x + 16 <= end; x += 16) {
+        const int z = _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + x)), zero));
+        if (z != 0) return x + __builtin_ctz(z);
+    }
+#endif
     while (x < end && p[x] != 0) ++x;
     return x;
 }
@@ -84,14 +95,13 @@ struct RunSet {
         }
     }
     // Joins the runs [a, aEnd) of a row to the runs [b, bEnd) of the row above wherever a
-    // vertical link v (of the lower row) connects them. Both lists are in x order.
-    void joinRows(int32_t a, int32_t aEnd, int32_t b, int32_t bEnd, const uchar* v) {
+    // vertical link connects them. Both lists are in x order.
+    void joinRows(int32_t a, int32_t aEnd, int32_t b, int32_t bEnd, const RowPair& rows) {
         for (int32_t i = a, p = b; i < aEnd; ++i) {
             while (p < bEnd && x1[p] <= x0[i]) ++p;
-            for (int32_t q = p; q < bEnd && x0[q] < x1[i]; ++q) {
-                const int lo = std::max(x0[i], x0[q]), hi = std::min(x1[i], x1[q]);
-                if (nextNonZero(v, lo, hi) < hi) unite(i, q);
-            }
+            for (int32_t q = p; q < bEnd && x0[q] < x1[i]; ++q)
+                if (find(i) != find(q) && rows.linked(std::max(x0[i], x0[q]), std::min(x1[i], x1[q])))
+                    unite(i, q);
         }
     }
 };
@@ -102,7 +112,7 @@ struct IslandFilter::Stripe {
     int first = -1, last = -1;
     RunSet runs;
     std::vector<int32_t> rowStart;  // per row of the stripe, its first run; then the end
-    std::vector<uchar> h, v;        // link rows
+    std::vector<uchar> h;           // horizontal links of the current row
 };
 
 IslandFilter::IslandFilter(const cv::Mat& coord, cv::Mat& mask, float maxStep, int minArea)
@@ -119,19 +129,18 @@ void IslandFilter::addRow(int stripe, int y) {
     const int w = coord_.cols;
     if (s.first < 0) {
         s.first = y;
-        s.h.resize(w), s.v.resize(w);
+        s.h.resize(w);
     }
     CV_Assert(y == s.first + static_cast<int>(s.rowStart.size()));
     s.last = y;
     const bool above = y > s.first;
-    linkRow(coord_.ptr<float>(y), above ? coord_.ptr<float>(y - 1) : nullptr, mask_.ptr<uchar>(y),
-            above ? mask_.ptr<uchar>(y - 1) : nullptr, w, maxStep_, s.h.data(), s.v.data());
+    linkRow(coord_.ptr<float>(y), mask_.ptr<uchar>(y), w, maxStep_, s.h.data());
     const int32_t start = static_cast<int32_t>(s.runs.x0.size());
     s.rowStart.push_back(start);
     s.runs.addRuns(mask_.ptr<uchar>(y), s.h.data(), w);
     if (above)
         s.runs.joinRows(start, static_cast<int32_t>(s.runs.x0.size()), s.rowStart[s.rowStart.size() - 2], start,
-                        s.v.data());
+                        pairOf(coord_, mask_, y, maxStep_));
 }
 
 void IslandFilter::finish() {
@@ -140,7 +149,6 @@ void IslandFilter::finish() {
     // All stripes' runs in one set, in row order, with every row's first run.
     RunSet all;
     std::vector<int32_t> rowStart(rows + 1, -1);
-    std::vector<uchar> h(w), v(w);
     int prevLast = -2;
     for (int y0 = 0; y0 < rows; ++y0) {
         if (!stripes_[y0]) continue;
@@ -155,11 +163,9 @@ void IslandFilter::finish() {
         const int32_t end = static_cast<int32_t>(all.x0.size());
         rowStart[s.last + 1] = end;
         // The stripe's first row against the previous stripe's last row.
-        if (prevLast == s.first - 1) {
-            linkRow(coord_.ptr<float>(s.first), coord_.ptr<float>(s.first - 1), mask_.ptr<uchar>(s.first),
-                    mask_.ptr<uchar>(s.first - 1), w, maxStep_, h.data(), v.data());
-            all.joinRows(rowStart[s.first], rowStart[s.first + 1], rowStart[s.first - 1], rowStart[s.first], v.data());
-        }
+        if (prevLast == s.first - 1)
+            all.joinRows(rowStart[s.first], rowStart[s.first + 1], rowStart[s.first - 1], rowStart[s.first],
+                         pairOf(coord_, mask_, s.first, maxStep_));
         prevLast = s.last;
         y0 = s.last;
         stripes_[s.first].reset();
