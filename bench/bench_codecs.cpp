@@ -149,13 +149,13 @@ void run(benchmark::State& state, const std::string& codec, sl::CodecDir dir, bo
 
 // Triangulation alone, without and with projector-distortion correction: the skull's
 // PhaseShift2x3 maps (13 % of the pixels valid, an object before a dark background) and the
-// synthetic surface's PhaseShiftNStep maps (69 % valid).
-void triangulateOnly(benchmark::State& state, const std::string& codec, bool correct, int threads) {
+// synthetic surface's PhaseShiftNStep maps (69 % valid; both directions: 50 %).
+void triangulateOnly(benchmark::State& state, const std::string& codec, sl::CodecDir dir, bool correct,
+                     int threads) {
     cv::setNumThreads(threads);
     Fixture& fx = fixture();
-    auto dec = sl::CodecRegistry::instance().createDecoder(
-        codec, {fx.cal.screenResX, fx.cal.screenResY, sl::CodecDir::Horizontal});
-    const sl::DecodedMaps maps = dec->decode(fx.frames(codec, sl::CodecDir::Horizontal));
+    auto dec = sl::CodecRegistry::instance().createDecoder(codec, {fx.cal.screenResX, fx.cal.screenResY, dir});
+    const sl::DecodedMaps maps = dec->decode(fx.frames(codec, dir));
     sl::TriangulatorOptions opt;
     opt.correctProjectorDistortion = correct;
     const sl::Triangulator tri(fx.cal, opt);
@@ -196,14 +196,17 @@ int main(int argc, char** argv) {
             run(s, name, sl::CodecDir::Horizontal, false, 1, 2.2);
         })->Unit(benchmark::kMillisecond)->UseRealTime();
     }
-    for (const char* codec : {"PhaseShift2x3", "PhaseShiftNStep"})
+    const std::pair<const char*, sl::CodecDir> triCases[] = {{"PhaseShift2x3", sl::CodecDir::Horizontal},
+                                                             {"PhaseShiftNStep", sl::CodecDir::Horizontal},
+                                                             {"PhaseShiftNStep", sl::CodecDir::Both}};
+    for (const auto& [codec, dir] : triCases)
         for (bool correct : {false, true})
             for (int threads : {1, cores}) {
-                const std::string label = std::string("Triangulate/") + codec + "/h/" +
+                const std::string label = std::string("Triangulate/") + codec + "/" + sl::toString(dir) + "/" +
                                           (correct ? "projector-distortion" : "plain") +
                                           "/threads:" + std::to_string(threads);
                 benchmark::RegisterBenchmark(label.c_str(), [=](benchmark::State& s) {
-                    triangulateOnly(s, codec, correct, threads);
+                    triangulateOnly(s, codec, dir, correct, threads);
                 })->Unit(benchmark::kMillisecond)->UseRealTime();
             }
     benchmark::Initialize(&argc, argv);

@@ -144,22 +144,28 @@ TEST(Triangulator, ProjectorDistortionIsCorrectedWhenAsked) {
 
 // With both directions, a pair (up, vp) off the epipolar line (e.g. vp unwrapped into the
 // wrong period) is rejected instead of pulling the point off the surface.
+// The same with a distorted projector and the correction on: the test is made on the
+// undistorted pair.
 TEST(Triangulator, BothDirectionsRejectPairsOffTheEpipolarLine) {
-    CalibrationData cal = makeRig(0, 0);
-    cal.Tp = {120, 60, 20};
-    Truth t = planeTruth(cal, cv::Vec3d(0, 0, 1), 500);
-    const cv::Rect wrong(200, 200, 40, 30), small(400, 300, 40, 30);
-    t.maps.vp(wrong) += 50.f;   // a whole fringe period off
-    t.maps.vp(small) += 0.5f;   // ordinary decoding noise
-    const PointCloud cloud = Triangulator(cal).triangulate(t.maps);
-    EXPECT_EQ(cv::countNonZero(cloud.xyz(wrong).reshape(1) == cloud.xyz(wrong).reshape(1)), 0);
-    for (int y = small.y; y < small.br().y; ++y)
-        for (int x = small.x; x < small.br().x; ++x) {
-            const cv::Vec3f p = cloud.xyz.at<cv::Vec3f>(y, x);
-            ASSERT_TRUE(std::isfinite(p[2]));
-            EXPECT_NEAR(p[2], 500.0, 1.0);
-        }
-    EXPECT_EQ(cloud.countValid(), 640 * 480 - wrong.area());
+    for (const double k1 : {0.0, -0.1}) {
+        CalibrationData cal = makeRig(0, k1);
+        cal.Tp = {120, 60, 20};
+        Truth t = planeTruth(cal, cv::Vec3d(0, 0, 1), 500);
+        const cv::Rect wrong(200, 200, 40, 30), small(400, 300, 40, 30);
+        t.maps.vp(wrong) += 50.f;   // a whole fringe period off
+        t.maps.vp(small) += 0.5f;   // ordinary decoding noise
+        TriangulatorOptions opt;
+        opt.correctProjectorDistortion = k1 != 0.0;
+        const PointCloud cloud = Triangulator(cal, opt).triangulate(t.maps);
+        EXPECT_EQ(cv::countNonZero(cloud.xyz(wrong).reshape(1) == cloud.xyz(wrong).reshape(1)), 0) << k1;
+        for (int y = small.y; y < small.br().y; ++y)
+            for (int x = small.x; x < small.br().x; ++x) {
+                const cv::Vec3f p = cloud.xyz.at<cv::Vec3f>(y, x);
+                ASSERT_TRUE(std::isfinite(p[2])) << k1;
+                EXPECT_NEAR(p[2], 500.0, 1.0) << k1;
+            }
+        EXPECT_EQ(cloud.countValid(), 640 * 480 - wrong.area()) << k1;
+    }
 }
 
 TEST(Triangulator, MaskedAndBehindCameraPointsAreNaN) {

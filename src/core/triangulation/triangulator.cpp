@@ -427,6 +427,38 @@ SL_SIMD_DISPATCH(void, correctedPlaneRow,
                   const PlaneCoeffs& k, float zmin, float zmax, float* out),
                  (passes, rays, up, mask, n, m, k, zmin, zmax, out))
 
+// Both coordinates measured: each distorted pair (u, v) is undistorted to the ideal pair by
+// three Newton steps of the Brown model on the normalised point (from the distorted point
+// itself: quadratic convergence, well below 10⁻³ px even at k1 = −0.15), after which the two
+// planes are intersected as without distortion (twoPlaneRow, epipolar test included).
+SL_SIMD_INLINE void undistortPairRowBody(const float* __restrict up, const float* __restrict vp, int n,
+                                         const ProjectorModel& m, float* __restrict ui, float* __restrict vi) {
+    const float ifx = 1.f / m.fx, ify = 1.f / m.fy;
+    for (int i = 0; i < n; ++i) {
+        const float yd = (vp[i] - m.cy) * ify, xd = (up[i] - m.cx - m.s * yd) * ifx;
+        float x = xd, y = yd;
+#pragma GCC unroll 3
+        for (int it = 0; it < 3; ++it) {
+            const float r2 = x * x + y * y;
+            const float rad = 1.f + r2 * (m.k1 + r2 * (m.k2 + r2 * m.k3));
+            const float radp = m.k1 + r2 * (2.f * m.k2 + 3.f * m.k3 * r2);
+            const float fx = x * rad + 2.f * m.p1 * x * y + m.p2 * (r2 + 2.f * x * x) - xd;
+            const float fy = y * rad + m.p1 * (r2 + 2.f * y * y) + 2.f * m.p2 * x * y - yd;
+            const float cross = 2.f * (x * y * radp + m.p1 * x + m.p2 * y);
+            const float jxx = rad + 2.f * x * x * radp + 2.f * m.p1 * y + 6.f * m.p2 * x;
+            const float jyy = rad + 2.f * y * y * radp + 6.f * m.p1 * y + 2.f * m.p2 * x;
+            const float idet = 1.f / (jxx * jyy - cross * cross);
+            x -= (jyy * fx - cross * fy) * idet;
+            y -= (jxx * fy - cross * fx) * idet;
+        }
+        ui[i] = m.fx * x + m.s * y + m.cx;
+        vi[i] = m.fy * y + m.cy;
+    }
+}
+SL_SIMD_DISPATCH(void, undistortPairRow,
+                 (const float* up, const float* vp, int n, const ProjectorModel& m, float* ui, float* vi),
+                 (up, vp, n, m, ui, vi))
+
 }  // namespace
 
 // The rays at every kRayKnotStep-th column of each row (see raysFromKnots256), or an empty
@@ -517,7 +549,7 @@ struct Triangulator::Impl {
 
     void correctRow(int y, const DecodedMaps& maps, float* out) const;
     struct KnotScratch {
-        std::vector<float> dx, dy;  // rays of one row from the knots
+        std::vector<float> dx, dy;  // rays of one row from the knots, or its undistorted pairs
     };
     ProjectorModel model;
 };
@@ -656,12 +688,17 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
             const float* rays = m.rays.ptr<float>(y);
             const uchar* mask = maps.mask.ptr<uchar>(y);
             float* o = out.xyz.ptr<float>(y);
-            if (hasU && hasV)
-                twoPlaneRow(rays, maps.up.ptr<float>(y), maps.vp.ptr<float>(y), mask, size.width,
-                            m.planeU, m.planeV, static_cast<float>(m.cal.Kp(0, 0)),
-                            // distorted pairs are checked after their correction
-                            correct ? 1e30f : m.opt.maxEpipolarError, m.opt.minDepth,
-                            m.opt.maxDepth, o);
+            if (hasU && hasV) {
+                const float *u = maps.up.ptr<float>(y), *v = maps.vp.ptr<float>(y);
+                if (correct) {
+                    knotRays.dx.resize(size.width);
+                    knotRays.dy.resize(size.width);
+                    undistortPairRow(u, v, size.width, m.model, knotRays.dx.data(), knotRays.dy.data());
+                    u = knotRays.dx.data(), v = knotRays.dy.data();
+                }
+                twoPlaneRow(rays, u, v, mask, size.width, m.planeU, m.planeV, static_cast<float>(m.cal.Kp(0, 0)),
+                            m.opt.maxEpipolarError, m.opt.minDepth, m.opt.maxDepth, o);
+            }
             else if (hasU && !correct) {  // rows read back for the correction stay cached
                 bool done = false;
                 if (!m.rayKnots.empty()) {
@@ -682,7 +719,7 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
             else
                 planeRow(rays, maps.vp.ptr<float>(y), mask, size.width, m.planeV, m.opt.minDepth,
                          m.opt.maxDepth, o);
-            if (correct && hasV) m.correctRow(y, maps, o);
+            if (correct && hasV && !hasU) m.correctRow(y, maps, o);
         }
     });
 }

@@ -2,8 +2,9 @@
 // camera frame (mm, NaN for invalid points, spec §2). Camera lens distortion is handled by
 // per-pixel rays precomputed once per calibration on the *raw* camera grid, so `up`/`vp` are
 // never resampled; projector distortion is optionally corrected (up only: Newton steps on the
-// depth along the ray; vp or both: a short fixed-point iteration). Both directions are
-// intersected in closed form (least squares over two planes).
+// depth along the ray; both: the measured pair undistorted by Newton steps; vp only: a short
+// fixed-point iteration). Both directions are intersected in closed form (least squares over
+// two planes).
 #pragma once
 
 #include <memory>
