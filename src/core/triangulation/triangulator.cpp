@@ -510,6 +510,7 @@ void correctedRowRuns(int passes, const float* rays, const float* up, const ucha
     while (x < n) {
         const int start = x;
         const bool valid = anyValid(x);
+        x = std::min(n, x + kChunk);  // the run's first chunk, tested above
         while (x < n && anyValid(x) == valid) x = std::min(n, x + kChunk);
         if (valid)
             correctedPlaneRow(passes, rays + 2 * start, up + start, mask + start, x - start, m, k, zmin, zmax,
