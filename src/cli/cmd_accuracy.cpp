@@ -3,6 +3,7 @@
 // table as Markdown (docs/accuracy.md). New codecs appear in the table automatically.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -107,6 +108,23 @@ std::string table(const std::vector<Row>& rows) {
     return o.str();
 }
 
+// Which projector coordinate carries the depth in this rig: the one along the baseline (the
+// projector's centre in the camera frame, −Rpᵀ·Tp).
+std::string directionsNote(const sim::VirtualRig& rig) {
+    const cv::Vec3d c = -(rig.calibration.Rp.t() * rig.calibration.Tp);
+    const bool alongX = std::abs(c[0]) >= std::abs(c[1]);
+    std::ostringstream o;
+    o << "**Directions.** In this rig the projector sits " << (alongX ? "beside" : "above or below")
+      << " the camera (baseline " << std::lround(c[0]) << ", " << std::lround(c[1]) << ", " << std::lround(c[2])
+      << " mm, mostly along " << (alongX ? "x" : "y") << "), so projector "
+      << (alongX ? "rows" : "columns") << " carry little depth information: the "
+      << (alongX ? "v" : "h") << " rows show how poorly a " << (alongX ? "row" : "column")
+      << "-only code triangulates with such a rig (tiny coordinate errors become large depth errors), "
+      << "not a decoder defect. \"both\" intersects the column and the row planes in the "
+      << "least-squares sense.\n\n";
+    return o.str();
+}
+
 int runAccuracy(const Args& args) {
     args.allowOnly({"out", "rig", "scene", "seed", "repeat", "codec"});
     const int repeat = args.getInt("repeat", 3);
@@ -152,9 +170,12 @@ int runAccuracy(const Args& args) {
           "(src/cli/cmd_accuracy.cpp);\n"
        << "do not edit by hand: rerun the command after adding or changing a codec. Every\n"
        << "registered (non-internal) codec is listed for every direction it supports.\n\n"
-       << "**Setup.** The shipped default virtual rig (camera 1280×1024, projector "
+       << "**Setup.** "
+       << (args.has("rig") ? "The rig " + args.get("rig") : std::string("The shipped default virtual rig"))
+       << " (camera " << rig.cameraSize().width << "×" << rig.cameraSize().height << ", projector "
        << rig.projectorSize().width << "×" << rig.projectorSize().height
-       << ", see docs/virtual-scanner.md) with its realistic noise: shot noise at "
+       << ", see docs/virtual-scanner.md) with " << (args.has("rig") ? "its" : "its realistic")
+       << " noise: shot noise at "
        << r.camera.electronsPerDn << " e⁻/DN, read noise " << r.camera.readNoiseDn
        << " DN, black level " << r.camera.blackLevelDn << " DN, ambient " << r.ambient
        << ", projector black level " << r.projector.blackLevel << ", gamma " << r.projector.gamma
@@ -171,11 +192,7 @@ int runAccuracy(const Args& args) {
        << cv::getNumThreads() << " threads on the machine that ran the command ("
        << std::thread::hardware_concurrency() << " hardware threads; wall-clock, so it varies "
        << "with the machine's load).\n\n"
-       << "**Directions.** In the default rig the projector sits beside the camera (baseline "
-       << "mostly along x), so projector rows carry little depth information: the v rows show "
-       << "how poorly a row-only code triangulates with such a rig (tiny row errors become large "
-       << "depth errors), not a decoder defect. \"both\" intersects the column and the row "
-       << "planes in the least-squares sense.\n\n"
+       << directionsNote(rig)
        << "## Scene " << sceneName << "\n\n"
        << (args.has("scene")
                ? std::string()

@@ -152,6 +152,39 @@ TEST(SimCli, AccuracyWritesATableRowPerCodecAndDirection) {
     // Written atomically: nothing but the table is left in its folder.
     EXPECT_EQ(std::distance(fs::directory_iterator(dir + "/sub"), fs::directory_iterator()), 1);
     EXPECT_EQ(test::runCommand(cli() + " accuracy --codec NoSuchCodec", &log), 2);
+    // The setup paragraph describes the shipped rig here, and any other rig given by --rig.
+    EXPECT_NE(text.find("The shipped default virtual rig (camera 1280×1024, projector 1280×800"), std::string::npos)
+        << text;
+    EXPECT_NE(text.find("mostly along x), so projector rows carry little depth"), std::string::npos) << text;
+}
+
+// With --rig the table describes that rig: its sizes and the direction of its baseline (here a
+// half-size camera with the projector 150 mm below it, parallel axes).
+TEST(SimCli, AccuracyDescribesTheRigItWasGiven) {
+    const std::string dir = test::makeTempDir("accrig");
+    sl::CalibrationData cal = sim::VirtualRig::loadDefault().calibration;
+    cal.frameWidth /= 2, cal.frameHeight /= 2;
+    cal.Kc = cv::Matx33d(cal.Kc(0, 0) / 2, 0, (cal.frameWidth - 1) / 2.0, 0, cal.Kc(1, 1) / 2,
+                         (cal.frameHeight - 1) / 2.0, 0, 0, 1);
+    cal.Rp = cv::Matx33d::eye();
+    cal.Tp = cv::Vec3d(0, -150, 0);  // projector centre −Rpᵀ·Tp = (0, 150, 0): below the camera
+    fs::create_directories(dir + "/rig");
+    cal.save(dir + "/rig/calibration.xml");
+    const std::string md = dir + "/accuracy.md";
+    std::string log;
+    ASSERT_EQ(test::runCommand(cli() + " accuracy --codec PhaseShift2x3 --repeat 1 --rig " + dir +
+                                   "/rig --scene " + writeScene(dir) + " --out " + md,
+                               &log),
+              0)
+        << log;
+    std::ifstream in(md);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("The rig " + dir + "/rig (camera 640×512, projector 1280×800"), std::string::npos)
+        << text;
+    EXPECT_EQ(text.find("shipped default"), std::string::npos) << text;
+    EXPECT_NE(text.find("baseline 0, 150, 0 mm, mostly along y), so projector columns carry little depth"),
+              std::string::npos)
+        << text;
 }
 
 // The virtual rig's projector has lens distortion (kp k1 = −0.02): `reconstruct` corrects it by
