@@ -59,5 +59,37 @@ TEST(UnwrapOffset, AViewSpanningMostOfTheScreenIsPlacedByTheScreenEdges) {
     EXPECT_GT(r.within1px, 0.99);
 }
 
+// A wall spanning 3.6 periods (columns 20..852) and, in front of it, a disc whose columns jump
+// off the wall's by 50..170 px (more than the fill's π/4 step) all round its rim, so the two
+// are separate regions. The disc's phase is smoother (0.3 px per pixel against 1.3), so its
+// blocks have the best quality; but only one region is unwrapped without a reference, and it
+// must be the larger one, whose span also fixes its offset: the wall, with its absolute
+// columns. The disc (0.16 periods wide) has no offset of its own and must not be placed at all
+// rather than a period off.
+TEST(UnwrapOffset, TheLargestSurfaceIsUnwrappedNotTheSmoothestBlock) {
+    SyntheticView view = rampView(20.0, 1.3);
+    cv::Mat wall(view.u.size(), CV_8U, cv::Scalar(255)), disc(view.u.size(), CV_8U, cv::Scalar(0));
+    const double xc = 150, yc = 240, r = 60;
+    for (int y = 0; y < view.u.rows; ++y)
+        for (int x = 0; x < view.u.cols; ++x) {
+            const double dx = x - xc, dy = y - yc, d2 = dx * dx + dy * dy;
+            if (d2 < (r + 3) * (r + 3)) wall.at<uchar>(y, x) = 0;  // the rim's mixed pixels count for neither
+            if (d2 >= r * r) continue;
+            view.u.at<double>(y, x) = 325.0 + 0.3 * dx + 0.02 * dy;
+            if (d2 < (r - 3) * (r - 3)) disc.at<uchar>(y, x) = 255;
+        }
+    const CodecParams p{kW, kH, CodecDir::Horizontal};
+    auto enc = CodecRegistry::instance().createEncoder("PhaseShift3Unwrap", p);
+    auto dec = CodecRegistry::instance().createDecoder("PhaseShift3Unwrap", p);
+    Radiometry rad;
+    rad.noiseSigma = 1.0;
+    const DecodedMaps m = dec->decode(renderFrames(*enc, view, rad));
+    const CoordError onWall = compareCoord(m.up, view.u, m.mask, 1.0, wall);
+    EXPECT_GT(onWall.completeness(), 0.95) << "the wall was not unwrapped";
+    EXPECT_LT(double(onWall.bad) / std::max(1L, onWall.valid), 0.01) << "the wall is off by a period";
+    const CoordError onDisc = compareCoord(m.up, view.u, m.mask, 1.0, disc);
+    EXPECT_EQ(onDisc.bad, 0) << "disc pixels placed with a guessed offset";
+}
+
 }  // namespace
 }  // namespace sl::test

@@ -42,6 +42,7 @@ constexpr uchar kMasked = 4, kDone = 5, kDeferred = 6;
 // Row runs of level-0 pixels with a weighted union-find (fillLevelZeroByRuns).
 struct RunSet {
     std::vector<int32_t> x0, x1, parent, pot, rowStart;
+    std::vector<int64_t> size;  // pixels per root (the largest component)
     int32_t find(int32_t r, int32_t& p) {  // root of r; p = potential of r relative to it
         p = 0;
         int32_t root = r;
@@ -393,10 +394,15 @@ long fillRow(const FillLevel& f, std::vector<int32_t>& seeds, std::vector<int32_
 // its pixels next to a pixel still to unwrap become the seeds of the usual fill, which then
 // defers the worse pixels exactly as the per-pixel fill of level 0 would.
 
-// Returns false (nothing changed) when the seed is not a level-0 pixel.
-bool fillLevelZeroByRuns(float* U, const int8_t* jump, uchar* st, int w, int h, int32_t seed, RunSet& rs,
-                         std::vector<std::vector<int32_t>>& rows, long& pending) {
-    if (st[seed] != 0) return false;
+// The component is the seed's, or with seed < 0 the largest (most pixels): without a
+// reference the unwrapped region should be the biggest connected surface in view, not the
+// one around the best-quality block (a ball in front of a wall would otherwise win over the
+// wall, and its narrow span leaves its period offset ambiguous). Returns the seed used (a
+// pixel of the component), or −1, nothing changed, when the seed is not a level-0 pixel or
+// there is none.
+int32_t fillLevelZeroByRuns(float* U, const int8_t* jump, uchar* st, int w, int h, int32_t seed, RunSet& rs,
+                            std::vector<std::vector<int32_t>>& rows, long& pending) {
+    if (seed >= 0 && st[seed] != 0) return -1;
     rs.x0.clear(), rs.x1.clear(), rs.parent.clear(), rs.pot.clear();
     rs.rowStart.assign(h + 1, 0);
     for (int y = 1; y < h - 1; ++y) {
@@ -461,10 +467,22 @@ bool fillLevelZeroByRuns(float* U, const int8_t* jump, uchar* st, int w, int h, 
         }
     }
     // The seed's run and component.
-    const int sy = seed / w, sx = seed % w;
     int32_t seedRun = -1;
-    for (int32_t b = rs.rowStart[sy]; b < rs.rowStart[sy + 1]; ++b)
-        if (rs.x0[b] <= sx && sx <= rs.x1[b]) seedRun = b;
+    if (seed >= 0) {
+        const int sy = seed / w, sx = seed % w;
+        for (int32_t b = rs.rowStart[sy]; b < rs.rowStart[sy + 1]; ++b)
+            if (rs.x0[b] <= sx && sx <= rs.x1[b]) seedRun = b;
+    } else {
+        const int32_t n = static_cast<int32_t>(rs.x0.size());
+        if (n == 0) return -1;
+        rs.size.assign(n, 0);
+        int32_t p;
+        for (int32_t b = 0; b < n; ++b) rs.size[rs.find(b, p)] += rs.x1[b] - rs.x0[b] + 1;
+        seedRun = static_cast<int32_t>(std::max_element(rs.size.begin(), rs.size.end()) - rs.size.begin());
+        const int sy = static_cast<int>(std::upper_bound(rs.rowStart.begin(), rs.rowStart.end(), seedRun) -
+                                        rs.rowStart.begin()) - 1;
+        seed = static_cast<int32_t>(static_cast<long>(sy) * w + rs.x0[seedRun]);
+    }
     int32_t pSeed;
     const int32_t root = rs.find(seedRun, pSeed);
     for (int y = 1; y < h - 1; ++y) {
@@ -499,7 +517,7 @@ bool fillLevelZeroByRuns(float* U, const int8_t* jump, uchar* st, int w, int h, 
             }
         }
     }
-    return true;
+    return seed;
 }
 // ---- Projector gamma ---------------------------------------------------------------------------
 // A 3-step phase seen through an uncompensated projector response v^γ is bent by a known odd
@@ -765,7 +783,9 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         for (auto& d : sc.deferred) d.clear();
         long pending = 0;
         const int32_t s = static_cast<int32_t>(seed);
-        if (t0 > kMaxStep || !fillLevelZeroByRuns(U, sc.jump.data(), st, w, h, s, sc.runs, rows, pending)) {
+        // The largest level-0 component, or the reference's; else the best block's pixel alone.
+        if (t0 > kMaxStep ||
+            fillLevelZeroByRuns(U, sc.jump.data(), st, w, h, ref ? s : -1, sc.runs, rows, pending) < 0) {
             st[s] = kDone;  // U is coord: the seed keeps its wrapped phase
             rows[s / w].push_back(s), ++pending;
         }

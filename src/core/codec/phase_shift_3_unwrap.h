@@ -9,10 +9,12 @@
 // clean surface stays one level instead of noise-driven fragments); within a level pixels are
 // unwrapped from already unwrapped neighbours by a scan-line fill over row spans, in
 // alternating downward and upward sweeps (jump rule: the wrapped difference, i.e. a threshold
-// of π, not the original's 0.5 rad). The fill starts at the best-quality pixel (the original took the worst),
-// never crosses a neighbour pair whose wrapped difference exceeds π/4 (a depth discontinuity
-// or noise), and checks every neighbour index (the original read out of bounds). Only pixels
-// reached from the seed stay in the mask.
+// of π, not the original's 0.5 rad). The fill starts in the largest connected region of
+// best-level pixels, or at the reference (the original took the worst pixel; the region of the
+// best-quality block can be a small object in front of a wall, whose narrow span also leaves
+// its offset ambiguous). It never crosses a neighbour pair whose wrapped difference exceeds
+// π/4 (a depth discontinuity or noise) and checks every neighbour index (the original read out
+// of bounds). Only pixels reached from the start stay in the mask.
 //
 // Projector gamma: an uncompensated response v^γ bends the 3-step phase by about
 // −a(γ)·sin 3θ, which the spatially unwrapped phase keeps as a ripple of three cycles per
