@@ -91,5 +91,27 @@ TEST(UnwrapOffset, TheLargestSurfaceIsUnwrappedNotTheSmoothestBlock) {
     EXPECT_EQ(onDisc.bad, 0) << "disc pixels placed with a guessed offset";
 }
 
+// Two wide surfaces, the lower one 60 px further along the columns (a step above the fill's
+// π/4 all along their border, so no path joins them): each spans 3.6 periods, so the screen
+// fixes the offset of each one on its own, and both are unwrapped with their absolute columns.
+TEST(UnwrapOffset, SeparateSurfacesThatSpanTheScreenAreEachPlaced) {
+    SyntheticView view = rampView(10.0, 1.3);
+    for (int y = view.u.rows / 2; y < view.u.rows; ++y)
+        for (int x = 0; x < view.u.cols; ++x) view.u.at<double>(y, x) += 60.0;
+    const CodecParams p{kW, kH, CodecDir::Horizontal};
+    auto enc = CodecRegistry::instance().createEncoder("PhaseShift3Unwrap", p);
+    auto dec = CodecRegistry::instance().createDecoder("PhaseShift3Unwrap", p);
+    Radiometry rad;
+    rad.noiseSigma = 1.0;
+    const DecodedMaps m = dec->decode(renderFrames(*enc, view, rad));
+    for (const bool lower : {false, true}) {
+        cv::Mat half(view.u.size(), CV_8U, cv::Scalar(0));
+        half.rowRange(lower ? view.u.rows / 2 + 1 : 0, lower ? view.u.rows : view.u.rows / 2 - 1).setTo(255);
+        const CoordError e = compareCoord(m.up, view.u, m.mask, 1.0, half);
+        EXPECT_GT(e.completeness(), 0.95) << (lower ? "lower" : "upper") << " surface not unwrapped";
+        EXPECT_LT(double(e.bad) / std::max(1L, e.valid), 0.01) << (lower ? "lower" : "upper") << " surface misplaced";
+    }
+}
+
 }  // namespace
 }  // namespace sl::test

@@ -38,11 +38,20 @@ constexpr int kBlock = 16;          // seed search block (px)
 // Fill state per pixel: 0..3 = quality level of a pixel still to unwrap, then the settled
 // states below, which all have bit 2 set (scanRow tests eight states at once by it).
 constexpr uchar kMasked = 4, kDone = 5, kDeferred = 6;
+// The state of a pixel unwrapped in further region i < 16 (see decodeAxis), settled like the
+// others (above 3, bit 2 set) and distinct from them.
+constexpr uchar regionState(int i) {
+    return static_cast<uchar>(0x84 | (i << 3));
+}
 
-// Row runs of level-0 pixels with a weighted union-find (fillLevelZeroByRuns).
+// Row runs of level-0 pixels with a weighted union-find (buildLevelZeroRuns).
 struct RunSet {
     std::vector<int32_t> x0, x1, parent, pot, rowStart;
-    std::vector<int64_t> size;  // pixels per root (the largest component)
+    // After buildLevelZeroRuns: per run its root and potential relative to it; per root the
+    // pixel count, the range of its runs' end values (cycles) and its rows.
+    std::vector<int32_t> root, rootPot, yMin, yMax;
+    std::vector<int64_t> size;
+    std::vector<float> lo, hi;
     int32_t find(int32_t r, int32_t& p) {  // root of r; p = potential of r relative to it
         p = 0;
         int32_t root = r;
@@ -121,16 +130,17 @@ SL_SIMD_INLINE void qualityLevelRowBody(const float* __restrict cr, const float*
         const uchar *__restrict v, const uchar *__restrict vu, const uchar *__restrict vd, int w, \
         float *__restrict q
 #define SL_QROW_CALL cr, up, dn, v, vu, vd, w, q
-// Histogram bin of each unwrapped pixel: floor(U) + 64, clamped to [0, 126]; 127 when the pixel
-// was not unwrapped.
-SL_SIMD_INLINE void binBody(const float* __restrict U, const uchar* __restrict st, int n, uchar* __restrict bin) {
+// Histogram bin of each pixel in state `label`: floor(U) + 64, clamped to [0, 126]; 127 for the
+// others.
+SL_SIMD_INLINE void binBody(const float* __restrict U, const uchar* __restrict st, int n, uchar label,
+                            uchar* __restrict bin) {
     const float magic = 12582912.f;
     for (int i = 0; i < n; ++i) {
         const float u = U[i], r = (u + magic) - magic;
         float b = (r > u ? r - 1.f : r) + 64.f;
         b = b < 0.f ? 0.f : (b > 126.f ? 126.f : b);
         const float s = st[i];
-        bin[i] = static_cast<uchar>(s == float(kDone) ? b : 127.f);
+        bin[i] = static_cast<uchar>(s == float(label) ? b : 127.f);
     }
 }
 // coordinate = (U + k)·p; the mask keeps only unwrapped pixels.
@@ -142,8 +152,9 @@ SL_SIMD_INLINE void finishBody(const float* __restrict U, const uchar* __restric
         mask[i] = static_cast<uchar>(s == float(kDone) ? m : 0.f);
     }
 }
-SL_SIMD_DISPATCH(void, bin, (const float* __restrict U, const uchar* __restrict st, int n, uchar* __restrict bin),
-                 (U, st, n, bin))
+SL_SIMD_DISPATCH(void, bin,
+                 (const float* __restrict U, const uchar* __restrict st, int n, uchar label, uchar* __restrict bin),
+                 (U, st, n, label, bin))
 SL_SIMD_DISPATCH(void, finish,
                  (const float* __restrict U, const uchar* __restrict st, int n, float k, float p,
                   float* __restrict coord, uchar* __restrict mask),
@@ -282,6 +293,7 @@ struct FillLevel {
     int32_t w;
     int level;
     std::vector<int32_t>* deferred;  // [4]
+    uchar done;                      // the state of an unwrapped pixel of this region
 };
 
 // Scan of the row at offset `off` (±w) next to the span [x0, x1] (pixel indices): a reachable
@@ -320,7 +332,7 @@ long scanRow(const FillLevel& f, int32_t x0, int32_t x1, int32_t off, std::vecto
         }
         U[j] = U[i] + d;
         if (c <= L) {
-            st[j] = kDone;
+            st[j] = f.done;
             out.push_back(j);
             ++pushed;
             inRun = true;
@@ -359,7 +371,7 @@ long fillRow(const FillLevel& f, std::vector<int32_t>& seeds, std::vector<int32_
                 f.deferred[c].push_back(j);
                 break;
             }
-            st[j] = kDone;
+            st[j] = f.done;
             x0 = j;
         }
         u = U[sd];
@@ -375,7 +387,7 @@ long fillRow(const FillLevel& f, std::vector<int32_t>& seeds, std::vector<int32_
                 f.deferred[c].push_back(j);
                 break;
             }
-            st[j] = kDone;
+            st[j] = f.done;
             x1 = j;
         }
         pushed += scanRow(f, x0, x1, -f.w, above);
@@ -394,15 +406,9 @@ long fillRow(const FillLevel& f, std::vector<int32_t>& seeds, std::vector<int32_
 // its pixels next to a pixel still to unwrap become the seeds of the usual fill, which then
 // defers the worse pixels exactly as the per-pixel fill of level 0 would.
 
-// The component is the seed's, or with seed < 0 the largest (most pixels): without a
-// reference the unwrapped region should be the biggest connected surface in view, not the
-// one around the best-quality block (a ball in front of a wall would otherwise win over the
-// wall, and its narrow span leaves its period offset ambiguous). Returns the seed used (a
-// pixel of the component), or −1, nothing changed, when the seed is not a level-0 pixel or
-// there is none.
-int32_t fillLevelZeroByRuns(float* U, const int8_t* jump, uchar* st, int w, int h, int32_t seed, RunSet& rs,
-                            std::vector<std::vector<int32_t>>& rows, long& pending) {
-    if (seed >= 0 && st[seed] != 0) return -1;
+// Builds the level-0 runs of the whole image and their union-find, with the pixel count of each
+// component at its root (rs.size). Returns false when there is no level-0 pixel.
+bool buildLevelZeroRuns(float* U, const int8_t* jump, const uchar* st, int w, int h, RunSet& rs) {
     rs.x0.clear(), rs.x1.clear(), rs.parent.clear(), rs.pot.clear();
     rs.rowStart.assign(h + 1, 0);
     for (int y = 1; y < h - 1; ++y) {
@@ -466,41 +472,63 @@ int32_t fillLevelZeroByRuns(float* U, const int8_t* jump, uchar* st, int w, int 
             }
         }
     }
-    // The seed's run and component.
-    int32_t seedRun = -1;
+    const int32_t n = static_cast<int32_t>(rs.x0.size());
+    rs.root.resize(n), rs.rootPot.resize(n);
+    rs.size.assign(n, 0);
+    rs.lo.assign(n, 1e30f), rs.hi.assign(n, -1e30f);
+    rs.yMin.assign(n, h), rs.yMax.assign(n, -1);
+    for (int y = 1; y < h - 1; ++y)
+        for (int32_t b = rs.rowStart[y]; b < rs.rowStart[y + 1]; ++b) {
+            int32_t p;
+            const int32_t root = rs.find(b, p);
+            rs.root[b] = root, rs.rootPot[b] = p;
+            rs.size[root] += rs.x1[b] - rs.x0[b] + 1;
+            rs.yMin[root] = std::min(rs.yMin[root], y), rs.yMax[root] = std::max(rs.yMax[root], y);
+            const long r = static_cast<long>(y) * w;
+            const float u0 = U[r + rs.x0[b]] + p, u1 = U[r + rs.x1[b]] + p;
+            rs.lo[root] = std::min(rs.lo[root], std::min(u0, u1));
+            rs.hi[root] = std::max(rs.hi[root], std::max(u0, u1));
+        }
+    return n > 0;
+}
+
+// The row of run b.
+int runRow(const RunSet& rs, int32_t b) {
+    return static_cast<int>(std::upper_bound(rs.rowStart.begin(), rs.rowStart.end(), b) - rs.rowStart.begin()) - 1;
+}
+
+// Marks one component of the runs as unwrapped (state `done`): the seed's, or with seed < 0 the
+// component rooted at run `root`. Its pixels next to a pixel still to unwrap become the fill's
+// seeds; [yLo, yHi] is widened to its rows. Returns false, nothing changed, when the seed is not
+// a level-0 pixel.
+bool markComponent(float* U, uchar* st, int w, int32_t seed, int32_t root, uchar done, RunSet& rs,
+                   std::vector<std::vector<int32_t>>& rows, long& pending, int& yLo, int& yHi) {
+    int32_t pSeed = 0;
     if (seed >= 0) {
+        if (st[seed] != 0) return false;
         const int sy = seed / w, sx = seed % w;
+        int32_t seedRun = -1;
         for (int32_t b = rs.rowStart[sy]; b < rs.rowStart[sy + 1]; ++b)
             if (rs.x0[b] <= sx && sx <= rs.x1[b]) seedRun = b;
-    } else {
-        const int32_t n = static_cast<int32_t>(rs.x0.size());
-        if (n == 0) return -1;
-        rs.size.assign(n, 0);
-        int32_t p;
-        for (int32_t b = 0; b < n; ++b) rs.size[rs.find(b, p)] += rs.x1[b] - rs.x0[b] + 1;
-        seedRun = static_cast<int32_t>(std::max_element(rs.size.begin(), rs.size.end()) - rs.size.begin());
-        const int sy = static_cast<int>(std::upper_bound(rs.rowStart.begin(), rs.rowStart.end(), seedRun) -
-                                        rs.rowStart.begin()) - 1;
-        seed = static_cast<int32_t>(static_cast<long>(sy) * w + rs.x0[seedRun]);
+        root = rs.root[seedRun], pSeed = rs.rootPot[seedRun];
     }
-    int32_t pSeed;
-    const int32_t root = rs.find(seedRun, pSeed);
-    for (int y = 1; y < h - 1; ++y) {
+    for (int y = rs.yMin[root]; y <= rs.yMax[root]; ++y) {
         const long r = static_cast<long>(y) * w;
         for (int32_t b = rs.rowStart[y]; b < rs.rowStart[y + 1]; ++b) {
-            int32_t pb;
-            if (rs.find(b, pb) != root) continue;
+            if (rs.root[b] != root) continue;
+            const int32_t pb = rs.rootPot[b];
             const float off = static_cast<float>(pb - pSeed);
             if (off != 0.f)
                 for (int32_t x = rs.x0[b]; x <= rs.x1[b]; ++x) U[r + x] += off;
-            std::memset(st + r + rs.x0[b], kDone, rs.x1[b] - rs.x0[b] + 1);
+            std::memset(st + r + rs.x0[b], done, rs.x1[b] - rs.x0[b] + 1);
         }
     }
-    // Seeds of the fill: done pixels with a 4-neighbour still to unwrap (state 0..3).
-    for (int y = 1; y < h - 1; ++y) {
+    yLo = std::min(yLo, rs.yMin[root]), yHi = std::max(yHi, rs.yMax[root]);
+    // Seeds of the fill: unwrapped pixels with a 4-neighbour still to unwrap (state 0..3).
+    for (int y = rs.yMin[root]; y <= rs.yMax[root]; ++y) {
         const long r = static_cast<long>(y) * w;
         for (int32_t b = rs.rowStart[y]; b < rs.rowStart[y + 1]; ++b) {
-            if (st[r + rs.x0[b]] != kDone) continue;
+            if (rs.root[b] != root) continue;
             for (int32_t x = rs.x0[b]; x <= rs.x1[b]; ++x) {
                 const long i = r + x;
                 if (x > rs.x0[b] && x + 8 <= rs.x1[b]) {  // x..x+7 inside: left and right are done
@@ -517,7 +545,7 @@ int32_t fillLevelZeroByRuns(float* U, const int8_t* jump, uchar* st, int w, int 
             }
         }
     }
-    return seed;
+    return true;
 }
 // ---- Projector gamma ---------------------------------------------------------------------------
 // A 3-step phase seen through an uncompensated projector response v^γ is bent by a known odd
@@ -773,6 +801,59 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     // seed's own extension). Memory is read almost sequentially. The unwrapped phase (cycles)
     // is written over `coord`.
     float* U = coord;
+    // Period offset of the pixels in state `label` (rows y0..y1): coordinate = (U + k)·p.
+    // hist[b]: pixels whose unwrapped cycle count floors to b; offset k puts b + k in [0, 4).
+    // Every 4th row is binned (the choice is a majority vote over the whole region; all rows
+    // when those hold none of its pixels), per row into a scratch row, counted in four
+    // interleaved tables. `candidates`: the offsets that keep (within 1 %) the most pixels
+    // inside the screen; of them `k` is the one that centres the pixels on it (an object narrower
+    // than the screen fits at several offsets, and a rig is set up with the object in the middle
+    // of the projected image). `inside`: the share of the pixels that k keeps on the screen.
+    struct Offset {
+        int k = 0, candidates = 0;
+        double inside = 0;
+    };
+    std::vector<uchar> bins(w);
+    auto chooseOffset = [&](uchar label, int y0, int y1) {
+        long hist[128] = {0};
+        for (int stride : {4, 1}) {
+            long h4[4][128] = {};
+            for (int y = y0; y <= y1; y += stride) {
+                const long r = static_cast<long>(y) * w;
+                bin(U + r, st + r, w, label, bins.data());
+                int x = 0;
+                for (; x + 4 <= w; x += 4)
+                    ++h4[0][bins[x]], ++h4[1][bins[x + 1]], ++h4[2][bins[x + 2]], ++h4[3][bins[x + 3]];
+                for (; x < w; ++x) ++h4[0][bins[x]];
+            }
+            long total = 0;
+            for (int b = 0; b < 127; ++b) total += hist[b] = h4[0][b] + h4[1][b] + h4[2][b] + h4[3][b];
+            if (total > 0) break;
+        }
+        long counts[64] = {0};
+        const int kMin = -32;
+        for (int c = 0; c < 64; ++c) {
+            const int k = c + kMin;
+            for (int b = -k; b < PhaseShift3UnwrapEncoder::kPeriods - k; ++b)
+                if (b + 64 >= 0 && b + 64 < 128) counts[c] += hist[b + 64];
+        }
+        long bestCount = 0, total = 0;
+        double cycles = 0;  // sum of the pixels' cycle counts (bin centres)
+        for (int c = 0; c < 64; ++c) bestCount = std::max(bestCount, counts[c]);
+        for (int b = 0; b < 127; ++b) total += hist[b], cycles += hist[b] * (b - 64 + 0.5);
+        const double meanCycles = total > 0 ? cycles / total : 0.0;
+        Offset o;
+        double bestOff = 1e30;
+        for (int c = 0; c < 64; ++c) {
+            if (100 * counts[c] < 99 * bestCount) continue;
+            ++o.candidates;
+            const double off = std::abs(meanCycles + (c + kMin) - 0.5 * PhaseShift3UnwrapEncoder::kPeriods);
+            if (off < bestOff) bestOff = off, o.k = c + kMin;
+        }
+        o.inside = total > 0 ? double(bestCount) / total : 0.0;
+        return o;
+    };
+    int bestK = 0;
     if (seed >= 0) {
         // Seeds wait in per-row lists; rows are processed in alternating downward and upward
         // sweeps (a seed's scans feed the rows above and below), so the fill moves through the
@@ -782,27 +863,87 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
         for (auto& r : rows) r.clear();
         for (auto& d : sc.deferred) d.clear();
         long pending = 0;
+        int yLo = h, yHi = -1;  // the rows the region being filled touches
+        auto fill = [&](uchar done) {
+            for (int level = 0; level < 4; ++level) {
+                for (const int32_t j : sc.deferred[level]) {
+                    st[j] = done;
+                    rows[j / w].push_back(j), ++pending;
+                    yLo = std::min(yLo, j / w), yHi = std::max(yHi, j / w);
+                }
+                sc.deferred[level].clear();  // a level defers only to worse levels
+                const FillLevel f{st, U, w, level, sc.deferred, done};
+                auto processRow = [&](int y) {
+                    if (rows[y].empty()) return;
+                    yLo = std::min(yLo, y - 1), yHi = std::max(yHi, y + 1);
+                    pending -= static_cast<long>(rows[y].size());
+                    pending += fillRow(f, rows[y], rows[y - 1], rows[y + 1]);
+                };
+                while (pending > 0) {
+                    for (int y = 1; y < h - 1; ++y) processRow(y);
+                    for (int y = h - 2; y >= 1 && pending > 0; --y) processRow(y);
+                }
+            }
+        };
         const int32_t s = static_cast<int32_t>(seed);
         // The largest level-0 component, or the reference's; else the best block's pixel alone.
-        if (t0 > kMaxStep ||
-            fillLevelZeroByRuns(U, sc.jump.data(), st, w, h, ref ? s : -1, sc.runs, rows, pending) < 0) {
+        const bool runs = t0 <= kMaxStep && buildLevelZeroRuns(U, sc.jump.data(), st, w, h, sc.runs);
+        RunSet& rs = sc.runs;
+        // The root run of the first region when it is the largest (with a reference, the seed's).
+        const int32_t first =
+            runs && !ref ? static_cast<int32_t>(std::max_element(rs.size.begin(), rs.size.end()) - rs.size.begin())
+                         : -1;
+        if (!runs || !markComponent(U, st, w, ref ? s : -1, first, kDone, rs, rows, pending, yLo, yHi)) {
             st[s] = kDone;  // U is coord: the seed keeps its wrapped phase
             rows[s / w].push_back(s), ++pending;
         }
-        for (int level = 0; level < 4; ++level) {
-            for (const int32_t j : sc.deferred[level]) {
-                st[j] = kDone;
-                rows[j / w].push_back(j), ++pending;
-            }
-            const FillLevel f{st, U, w, level, sc.deferred};
-            auto processRow = [&](int y) {
-                if (rows[y].empty()) return;
-                pending -= static_cast<long>(rows[y].size());
-                pending += fillRow(f, rows[y], rows[y - 1], rows[y + 1]);
-            };
-            while (pending > 0) {
-                for (int y = 1; y < h - 1; ++y) processRow(y);
-                for (int y = h - 2; y >= 1 && pending > 0; --y) processRow(y);
+        fill(kDone);
+        if (ref) {
+            const cv::Point p = refSeed;
+            if (p.x < 0 || st[static_cast<long>(p.y) * w + p.x] != kDone)
+                throw CodecError("PhaseShift3Unwrap: the reference pixel (" + std::to_string(ref->pixel.x) + ", " +
+                                 std::to_string(ref->pixel.y) + ") has no valid pixel within 5 px");
+            bestK = static_cast<int>(std::lround(ref->coordinate / period - U[static_cast<long>(p.y) * w + p.x]));
+        } else {
+            bestK = chooseOffset(kDone, 1, h - 1).k;
+        }
+        // Further regions: surfaces the fill cannot reach (an object in front of a wall, cut off
+        // by steps above π/4 all round), largest first, each unwrapped by its own fill. Their
+        // offsets are independent of the first region's, so only the screen can place them: a
+        // region is kept when a single offset keeps (within 1 %) the most of its pixels on the
+        // screen and that offset keeps at least 98 % of them, i.e. when it spans more than three
+        // of the four periods; a narrower one fits at several offsets and is masked rather than
+        // guessed. Only components of at least 1 % of the frame whose level-0 runs already span
+        // 2.9 periods are tried (the fill seldom widens a region by more, and a region that stays
+        // narrower costs a fill for nothing).
+        if (runs) {
+            const long minRegion = P / 100;
+            std::vector<int32_t> cand;
+            for (int32_t b = 0; b < static_cast<int32_t>(rs.size.size()); ++b)
+                if (rs.size[b] >= minRegion && rs.hi[b] - rs.lo[b] >= 2.9f) cand.push_back(b);
+            std::sort(cand.begin(), cand.end(), [&](int32_t x, int32_t y) { return rs.size[x] > rs.size[y]; });
+            constexpr int kMaxRegions = 16;
+            for (int i = 0; i < static_cast<int>(cand.size()) && i < kMaxRegions; ++i) {
+                const int32_t root = cand[i];
+                const int ry = runRow(rs, root);
+                if (st[static_cast<long>(ry) * w + rs.x0[root]] != 0) continue;  // already reached
+                const uchar label = regionState(i);
+                yLo = h, yHi = -1;
+                markComponent(U, st, w, -1, root, label, rs, rows, pending, yLo, yHi);
+                fill(label);
+                yLo = std::max(1, yLo), yHi = std::min(h - 2, yHi);
+                const Offset o = chooseOffset(label, yLo, yHi);
+                const bool keep = o.candidates == 1 && o.inside >= 0.98;
+                if (!keep) continue;  // its state is not kDone: finish masks it
+                const float shift = static_cast<float>(o.k - bestK);  // finish adds bestK to all
+                for (int y = yLo; y <= yHi; ++y) {
+                    const long r = static_cast<long>(y) * w;
+                    for (int x = 0; x < w; ++x) {
+                        const bool in = st[r + x] == label;
+                        U[r + x] += in ? shift : 0.f;
+                        st[r + x] = in ? kDone : st[r + x];
+                    }
+                }
             }
         }
     }
@@ -821,59 +962,6 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
                     if (sr[x] == kDone) u[x] = row[x];
             }
         }
-    }
-    // Period offset k: coordinate = (U + k)·p.
-    // hist[b]: pixels whose unwrapped cycle count floors to b; offset k puts b + k in [0, 4).
-    // (Not needed with a reference.) Every 4th row is binned (the choice is a majority vote over
-    // the whole region; all rows when those hold no unwrapped pixel), per row into a scratch
-    // row, counted in four interleaved tables.
-    long hist[128] = {0};
-    if (!ref) {
-        std::vector<uchar> bins(w);
-        for (int stride : {4, 1}) {
-            long h4[4][128] = {};
-            for (int y = 1; y < h; y += stride) {
-                const long r = static_cast<long>(y) * w;
-                bin(U + r, st + r, w, bins.data());
-                int x = 0;
-                for (; x + 4 <= w; x += 4)
-                    ++h4[0][bins[x]], ++h4[1][bins[x + 1]], ++h4[2][bins[x + 2]], ++h4[3][bins[x + 3]];
-                for (; x < w; ++x) ++h4[0][bins[x]];
-            }
-            long total = 0;
-            for (int b = 0; b < 127; ++b) total += hist[b] = h4[0][b] + h4[1][b] + h4[2][b] + h4[3][b];
-            if (total > 0) break;
-        }
-    }
-    long counts[64] = {0};
-    const int kMin = -32;
-    for (int c = 0; c < 64; ++c) {
-        const int k = c + kMin;
-        for (int b = -k; b < PhaseShift3UnwrapEncoder::kPeriods - k; ++b)
-            if (b + 64 >= 0 && b + 64 < 128) counts[c] += hist[b + 64];
-    }
-    // Of the offsets that keep (within 1 %) the most pixels inside, the one that centres them on
-    // the screen: an object narrower than the screen fits at several offsets, and a rig is set
-    // up with the object in the middle of the projected image.
-    long bestCount = 0, total = 0;
-    double cycles = 0;  // sum of the pixels' cycle counts (bin centres)
-    for (int c = 0; c < 64; ++c) bestCount = std::max(bestCount, counts[c]);
-    for (int b = 0; b < 128; ++b) total += hist[b], cycles += hist[b] * (b - 64 + 0.5);
-    const double meanCycles = total > 0 ? cycles / total : 0.0;
-    int bestK = 0;
-    double bestOff = 1e30;
-    for (int c = 0; c < 64; ++c) {
-        if (100 * counts[c] < 99 * bestCount) continue;
-        const double off = std::abs(meanCycles + (c + kMin) - 0.5 * PhaseShift3UnwrapEncoder::kPeriods);
-        if (off < bestOff) bestOff = off, bestK = c + kMin;
-    }
-    if (ref) {
-        const cv::Point p = refSeed;
-        if (p.x < 0 || st[static_cast<long>(p.y) * w + p.x] != kDone)
-            throw CodecError("PhaseShift3Unwrap: the reference pixel (" + std::to_string(ref->pixel.x) + ", " +
-                             std::to_string(ref->pixel.y) + ") has no valid pixel within 5 px");
-        const double f = U[static_cast<long>(p.y) * w + p.x];
-        bestK = static_cast<int>(std::lround(ref->coordinate / period - f));
     }
     const float k = static_cast<float>(bestK), pf = static_cast<float>(period);
     finish(U, st, static_cast<int>(P), k, pf, coord, m.mask.ptr<uchar>());

@@ -14,7 +14,14 @@
 // best-quality block can be a small object in front of a wall, whose narrow span also leaves
 // its offset ambiguous). It never crosses a neighbour pair whose wrapped difference exceeds
 // π/4 (a depth discontinuity or noise) and checks every neighbour index (the original read out
-// of bounds). Only pixels reached from the start stay in the mask.
+// of bounds).
+//
+// Further regions: a surface the fill cannot reach (cut off all round by steps above π/4, e.g.
+// the table below a wall) is unwrapped by a fill of its own, largest first, and kept only when
+// the screen alone fixes its offset: a single offset keeps (within 1 %) the most of its pixels
+// inside [0, L), and keeps 98 % of them, i.e. it spans more than three of the four periods.
+// Narrower separate surfaces are masked (tried only when 1 % of the frame and their best-level
+// part already spans 2.9 periods).
 //
 // Projector gamma: an uncompensated response v^γ bends the 3-step phase by about
 // −a(γ)·sin 3θ, which the spatially unwrapped phase keeps as a ripple of three cycles per
@@ -23,8 +30,8 @@
 // projector's correlation is five standard errors from zero) and undoes the bend.
 //
 // Absolute offset: spatial unwrapping knows the coordinate only up to a whole period. Without
-// a reference the decoder takes, of the period offsets that keep the most unwrapped pixels
-// (within 1 %) inside [0, L), the one whose mean coordinate is nearest the screen centre L/2.
+// a reference the decoder takes, of the period offsets that keep the most pixels of the first
+// region (within 1 %) inside [0, L), the one whose mean coordinate is nearest the screen centre L/2.
 // A view that spans more than three periods has one such offset; a narrower object fits at
 // several, and the choice is then right when the object sits within L/8 of the middle of the
 // projected image, as a rig is usually set up. Give a reference (a camera pixel and its known
