@@ -29,13 +29,17 @@ SyntheticView rampView(double u0, double slope) {
 struct Placement {
     double within1px = 0, valid = 0;
 };
-Placement decodeWithoutReference(const SyntheticView& view) {
+// The view's frames with 1 grey level of noise, decoded without a reference.
+DecodedMaps decodeView(const SyntheticView& view) {
     const CodecParams p{kW, kH, CodecDir::Horizontal};
     auto enc = CodecRegistry::instance().createEncoder("PhaseShift3Unwrap", p);
     auto dec = CodecRegistry::instance().createDecoder("PhaseShift3Unwrap", p);
     Radiometry rad;
     rad.noiseSigma = 1.0;
-    const DecodedMaps m = dec->decode(renderFrames(*enc, view, rad));
+    return dec->decode(renderFrames(*enc, view, rad));
+}
+Placement decodeWithoutReference(const SyntheticView& view) {
+    const DecodedMaps m = decodeView(view);
     const CoordError e = compareCoord(m.up, view.u, m.mask, 1.0);
     Placement r;
     r.valid = e.completeness();
@@ -78,12 +82,7 @@ TEST(UnwrapOffset, TheLargestSurfaceIsUnwrappedNotTheSmoothestBlock) {
             view.u.at<double>(y, x) = 325.0 + 0.3 * dx + 0.02 * dy;
             if (d2 < (r - 3) * (r - 3)) disc.at<uchar>(y, x) = 255;
         }
-    const CodecParams p{kW, kH, CodecDir::Horizontal};
-    auto enc = CodecRegistry::instance().createEncoder("PhaseShift3Unwrap", p);
-    auto dec = CodecRegistry::instance().createDecoder("PhaseShift3Unwrap", p);
-    Radiometry rad;
-    rad.noiseSigma = 1.0;
-    const DecodedMaps m = dec->decode(renderFrames(*enc, view, rad));
+    const DecodedMaps m = decodeView(view);
     const CoordError onWall = compareCoord(m.up, view.u, m.mask, 1.0, wall);
     EXPECT_GT(onWall.completeness(), 0.95) << "the wall was not unwrapped";
     EXPECT_LT(double(onWall.bad) / std::max(1L, onWall.valid), 0.01) << "the wall is off by a period";
@@ -98,12 +97,7 @@ TEST(UnwrapOffset, SeparateSurfacesThatSpanTheScreenAreEachPlaced) {
     SyntheticView view = rampView(10.0, 1.3);
     for (int y = view.u.rows / 2; y < view.u.rows; ++y)
         for (int x = 0; x < view.u.cols; ++x) view.u.at<double>(y, x) += 60.0;
-    const CodecParams p{kW, kH, CodecDir::Horizontal};
-    auto enc = CodecRegistry::instance().createEncoder("PhaseShift3Unwrap", p);
-    auto dec = CodecRegistry::instance().createDecoder("PhaseShift3Unwrap", p);
-    Radiometry rad;
-    rad.noiseSigma = 1.0;
-    const DecodedMaps m = dec->decode(renderFrames(*enc, view, rad));
+    const DecodedMaps m = decodeView(view);
     for (const bool lower : {false, true}) {
         cv::Mat half(view.u.size(), CV_8U, cv::Scalar(0));
         half.rowRange(lower ? view.u.rows / 2 + 1 : 0, lower ? view.u.rows : view.u.rows / 2 - 1).setTo(255);
