@@ -18,6 +18,35 @@ std::vector<std::string> namesOf(const std::vector<Backend>& list) {
     for (const auto& b : list) out.push_back(b.name);
     return out;
 }
+// The first registration of a name wins.
+template <class Backend>
+void addUnique(std::vector<Backend>& list, Backend backend) {
+    if (!findByName(list, backend.name)) list.push_back(std::move(backend));
+}
+// Every backend's devices; a backend whose bus cannot be enumerated simply lists none.
+template <class Info, class Backend>
+std::vector<Info> enumerateEvery(const std::vector<Backend>& list) {
+    std::vector<Info> all;
+    for (const auto& b : list) {
+        if (!b.enumerate) continue;
+        try {
+            auto found = b.enumerate();
+            all.insert(all.end(), found.begin(), found.end());
+        } catch (const std::exception&) {
+        }
+    }
+    return all;
+}
+// Opens device `id` of backend `backend` (`kind`: "camera" / "projector" for the messages).
+template <class Backend, class... Args>
+auto openWith(const std::vector<Backend>& list, const char* kind, const std::string& backend,
+              const std::string& id, Args... args) {
+    const Backend* b = findByName(list, backend);
+    if (!b) throw DeviceError(std::string("unknown ") + kind + " backend '" + backend + "'");
+    auto device = b->create(id, args...);
+    if (!device) throw DeviceError(std::string(kind) + " backend '" + backend + "' could not open '" + id + "'");
+    return device;
+}
 }  // namespace
 
 CameraRegistry& CameraRegistry::instance() {
@@ -26,7 +55,7 @@ CameraRegistry& CameraRegistry::instance() {
 }
 
 bool CameraRegistry::add(CameraBackend backend) {
-    if (!findByName(backends_, backend.name)) backends_.push_back(std::move(backend));
+    addUnique(backends_, std::move(backend));
     return true;
 }
 
@@ -36,27 +65,11 @@ const CameraBackend* CameraRegistry::find(const std::string& name) const {
 
 std::vector<std::string> CameraRegistry::names() const { return namesOf(backends_); }
 
-std::vector<CameraInfo> CameraRegistry::enumerateAll() const {
-    std::vector<CameraInfo> all;
-    for (const auto& b : backends_) {
-        if (!b.enumerate) continue;
-        try {
-            auto list = b.enumerate();
-            all.insert(all.end(), list.begin(), list.end());
-        } catch (const std::exception&) {
-            // A backend whose bus cannot be enumerated simply lists no cameras.
-        }
-    }
-    return all;
-}
+std::vector<CameraInfo> CameraRegistry::enumerateAll() const { return enumerateEvery<CameraInfo>(backends_); }
 
 std::unique_ptr<Camera> CameraRegistry::create(const std::string& backend, const std::string& id,
                                                TriggerMode mode) const {
-    const CameraBackend* b = find(backend);
-    if (!b) throw DeviceError("unknown camera backend '" + backend + "'");
-    std::unique_ptr<Camera> cam = b->create(id, mode);
-    if (!cam) throw DeviceError("camera backend '" + backend + "' could not open '" + id + "'");
-    return cam;
+    return openWith(backends_, "camera", backend, id, mode);
 }
 
 ProjectorRegistry& ProjectorRegistry::instance() {
@@ -65,7 +78,7 @@ ProjectorRegistry& ProjectorRegistry::instance() {
 }
 
 bool ProjectorRegistry::add(ProjectorBackend backend) {
-    if (!findByName(backends_, backend.name)) backends_.push_back(std::move(backend));
+    addUnique(backends_, std::move(backend));
     return true;
 }
 
@@ -76,25 +89,12 @@ const ProjectorBackend* ProjectorRegistry::find(const std::string& name) const {
 std::vector<std::string> ProjectorRegistry::names() const { return namesOf(backends_); }
 
 std::vector<ProjectorInfo> ProjectorRegistry::enumerateAll() const {
-    std::vector<ProjectorInfo> all;
-    for (const auto& b : backends_) {
-        if (!b.enumerate) continue;
-        try {
-            auto list = b.enumerate();
-            all.insert(all.end(), list.begin(), list.end());
-        } catch (const std::exception&) {
-        }
-    }
-    return all;
+    return enumerateEvery<ProjectorInfo>(backends_);
 }
 
 std::unique_ptr<Projector> ProjectorRegistry::create(const std::string& backend,
                                                      const std::string& id) const {
-    const ProjectorBackend* b = find(backend);
-    if (!b) throw DeviceError("unknown projector backend '" + backend + "'");
-    std::unique_ptr<Projector> p = b->create(id);
-    if (!p) throw DeviceError("projector backend '" + backend + "' could not open '" + id + "'");
-    return p;
+    return openWith(backends_, "projector", backend, id);
 }
 
 }  // namespace sl
