@@ -198,6 +198,7 @@ int main(int argc, char** argv) {
     }
     const std::pair<const char*, sl::CodecDir> triCases[] = {{"PhaseShift2x3", sl::CodecDir::Horizontal},
                                                              {"PhaseShiftNStep", sl::CodecDir::Horizontal},
+                                                             {"PhaseShiftNStep", sl::CodecDir::Vertical},
                                                              {"PhaseShiftNStep", sl::CodecDir::Both}};
     for (const auto& [codec, dir] : triCases)
         for (bool correct : {false, true})

@@ -110,17 +110,18 @@ INSTANTIATE_TEST_SUITE_P(Directions, TriangulatorPlane,
                          });
 
 TEST(Triangulator, ProjectorDistortionIsCorrectedWhenAsked) {
-    // Modes: both directions, up only, vp only, and up only through the full Brown model
-    // (k1, k2, k3 and both tangential terms).
-    for (int mode = 0; mode < 4; ++mode) {
+    // Modes: both directions, up only, vp only, and up only and vp only through the full Brown
+    // model (k1, k2, k3 and both tangential terms).
+    for (int mode = 0; mode < 5; ++mode) {
         CalibrationData cal = makeRig(-0.1, -0.15);
+        const bool vOnly = mode == 2 || mode == 4, uOnly = mode == 1 || mode == 3;
         // vp alone only measures depth with a vertical baseline component.
-        if (mode == 2) cal.Tp = {10, 150, 20};
-        if (mode == 3) cal.kp = {-0.15, 0.1, 0.002, -0.0015, -0.02};
+        if (vOnly) cal.Tp = {10, 150, 20};
+        if (mode >= 3) cal.kp = {-0.15, 0.1, 0.002, -0.0015, -0.02};
         Truth t = planeTruth(cal, cv::normalize(cv::Vec3d(0.0, 0.1, 1)), 600);
         DecodedMaps maps = t.maps;
-        if (mode == 1 || mode == 3) maps.vp.release();
-        if (mode == 2) maps.up.release();
+        if (uOnly) maps.vp.release();
+        if (vOnly) maps.up.release();
         TriangulatorOptions opt;
         const double uncorrected = maxError(Triangulator(cal, opt).triangulate(maps), t.xyz);
         opt.correctProjectorDistortion = true;
@@ -129,15 +130,26 @@ TEST(Triangulator, ProjectorDistortionIsCorrectedWhenAsked) {
                     corrected);
         EXPECT_GT(uncorrected, 0.5) << "mode " << mode;  // the distortion matters here
         EXPECT_LT(corrected, 0.02) << "mode " << mode;
-        if (mode == 1 || mode == 3) {
-            // The up-only correction is Newton's method on the depth: one step takes the error
-            // from tens of millimetres to about one (measured 1.0 and 0.7 mm), the default
+        if (uOnly) {
+            // The one-coordinate correction is Newton's method on the depth: one step takes the
+            // error from tens of millimetres to about one (measured 1.0 and 0.7 mm), the default
             // second step to a few micrometres (1.7 and 1.1 µm): quadratic convergence.
             opt.projectorDistortionIterations = 1;
             const double onePass = maxError(Triangulator(cal, opt).triangulate(maps), t.xyz);
             std::printf("mode %d: one pass %.5f mm\n", mode, onePass);
             EXPECT_LT(onePass, 2.0) << "mode " << mode;
             EXPECT_LT(corrected, onePass / 100) << "mode " << mode;
+        }
+        if (vOnly) {
+            // The row's plane starts further off (141 and 74 mm here), so vp takes two Newton
+            // steps more: 28 and 8 mm after one, 1.1 and 0.1 mm after two, a few µm after the three
+            // of iterations = 1 (2.0 and 0.5 µm) and single-precision round-off after the default
+            // four (0.5 µm).
+            opt.projectorDistortionIterations = 1;
+            const double threeSteps = maxError(Triangulator(cal, opt).triangulate(maps), t.xyz);
+            std::printf("mode %d: three steps %.5f mm\n", mode, threeSteps);
+            EXPECT_LT(threeSteps, 0.01) << "mode " << mode;
+            EXPECT_LT(corrected, 0.002) << "mode " << mode;
         }
     }
 }

@@ -320,48 +320,24 @@ SL_SIMD_INLINE void twoPlaneRowBody(const float* __restrict rays, const float* _
 }
 SL_SIMD_DISPATCH(void, twoPlaneRow, (const float* rays, const float* up, const float* vp, const uchar* mask, int n, PlaneCoeffs u, PlaneCoeffs v, float fp, float maxEpipolar, float zmin, float zmax, float* out), (rays, up, vp, mask, n, u, v, fp, maxEpipolar, zmin, zmax, out))
 
-// Undistorts one normalised projector point by fixed-point iteration (Brown model).
-cv::Point2d undistortNormalised(cv::Point2d d, const cv::Vec<double, 5>& k) {
-    cv::Point2d p = d;
-    for (int i = 0; i < 20; ++i) {
-        const double r2 = p.x * p.x + p.y * p.y;
-        const double radial = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
-        const double tx = 2 * k[2] * p.x * p.y + k[3] * (r2 + 2 * p.x * p.x);
-        const double ty = k[2] * (r2 + 2 * p.y * p.y) + 2 * k[3] * p.x * p.y;
-        const cv::Point2d next((d.x - tx) / radial, (d.y - ty) / radial);
-        const double change = std::fabs(next.x - p.x) + std::fabs(next.y - p.y);
-        p = next;
-        if (change < 1e-10) break;  // ~1e-7 projector px
-    }
-    return p;
-}
-
-cv::Point2d distortNormalised(cv::Point2d p, const cv::Vec<double, 5>& k) {
-    const double r2 = p.x * p.x + p.y * p.y;
-    const double radial = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
-    return {p.x * radial + 2 * k[2] * p.x * p.y + k[3] * (r2 + 2 * p.x * p.x),
-            p.y * radial + k[2] * (r2 + 2 * p.y * p.y) + 2 * k[3] * p.x * p.y};
-}
-
-// Projector-distortion refinement for up-only triangulation, over a compacted list of valid
-// pixels (SoA, branch-free, vectorisable). Each pass predicts the point's distorted projector
-// row from the current estimate, undistorts (up, predicted row) by fixed-point iteration and
-// re-intersects the ray with the plane of the ideal column.
+// The projector (pose, intrinsics, Brown distortion) in single precision for the corrected row
+// kernels below.
 struct ProjectorModel {
     float r[9], t[3];       // Rp, Tp
     float fx, fy, cx, cy, s;
     float k1, k2, p1, p2, k3;
 };
 
-// Up-only triangulation with projector-distortion correction, one fused pass over a row. The
-// measured column u is a distorted projector coordinate: the point on the ray X = z·d is the one
-// whose projection, distorted, has column u. Starting from the plane of u taken as ideal, each
-// pass is a Newton step on z of f(z) = column(distort(project(z·d))) − u, with the exact
-// derivative (the chain through the projection and the Brown model): quadratic convergence, two
-// divisions per step and no inner undistortion loop. Branch-free over every pixel of the row
+// Up-only (or, with kRow, vp-only) triangulation with projector-distortion correction, one
+// fused pass over a row. The measured column u is a distorted projector coordinate: the point on
+// the ray X = z·d is the one whose projection, distorted, has column u. Starting from the plane
+// of u taken as ideal, each pass is a Newton step on z of f(z) = column(distort(project(z·d))) − u,
+// with the exact derivative (the chain through the projection and the Brown model): quadratic
+// convergence, two divisions per step and no inner undistortion loop. With kRow the same for the
+// measured row v (`up` holds it, `k` is the row plane). Branch-free over every pixel of the row
 // (masked ones are computed and dropped), which vectorises; the pass count is a template
 // parameter so that the pixel loop is the innermost loop.
-template <int kPasses, bool kRadialOnly>
+template <int kPasses, bool kRadialOnly, bool kRow>
 SL_SIMD_INLINE void correctedPlaneRowT(const float* __restrict rays, const float* __restrict up,
                                        const uchar* __restrict mask, int n, const ProjectorModel& m,
                                        const PlaneCoeffs& k, float zmin, float zmax, float* __restrict out) {
@@ -382,7 +358,12 @@ SL_SIMD_INLINE void correctedPlaneRowT(const float* __restrict rays, const float
             const float rad = 1.f + r2 * (m.k1 + r2 * (m.k2 + r2 * m.k3));
             const float radp = m.k1 + r2 * (2.f * m.k2 + 3.f * m.k3 * r2);  // d rad / d r2
             float f, df;
-            if (kRadialOnly) {
+            if (kRadialOnly && kRow) {
+                const float yd = yn * rad;
+                const float dyd = (rad + 2.f * yn * yn * radp) * dyn + 2.f * xn * yn * radp * dxn;
+                f = m.fy * yd + m.cy - c0;
+                df = m.fy * dyd;
+            } else if (kRadialOnly) {
                 // No tangential terms and no skew: only the column matters.
                 const float xd = xn * rad;
                 const float dxd = (rad + 2.f * xn * xn * radp) * dxn + 2.f * xn * yn * radp * dyn;
@@ -395,8 +376,8 @@ SL_SIMD_INLINE void correctedPlaneRowT(const float* __restrict rays, const float
                 const float xdx = rad + 2.f * xn * xn * radp + 2.f * m.p1 * yn + 6.f * m.p2 * xn;
                 const float ydy = rad + 2.f * yn * yn * radp + 6.f * m.p1 * yn + 2.f * m.p2 * xn;
                 const float dxd = xdx * dxn + cross * dyn, dyd = cross * dxn + ydy * dyn;
-                f = m.fx * xd + m.s * yd + m.cx - c0;
-                df = m.fx * dxd + m.s * dyd;
+                f = kRow ? m.fy * yd + m.cy - c0 : m.fx * xd + m.s * yd + m.cx - c0;
+                df = kRow ? m.fy * dyd : m.fx * dxd + m.s * dyd;
             }
             zi -= f / df;
         }
@@ -406,26 +387,42 @@ SL_SIMD_INLINE void correctedPlaneRowT(const float* __restrict rays, const float
         out[3 * i + 2] = ok ? zi : kNaN;
     }
 }
-SL_SIMD_INLINE void correctedPlaneRowBody(int passes, const float* rays, const float* up, const uchar* mask, int n,
-                                          const ProjectorModel& m, const PlaneCoeffs& k, float zmin, float zmax,
-                                          float* out) {
-    if (m.p1 == 0.f && m.p2 == 0.f && m.s == 0.f) {
-        switch (passes) {
-            case 1: return correctedPlaneRowT<1, true>(rays, up, mask, n, m, k, zmin, zmax, out);
-            case 2: return correctedPlaneRowT<2, true>(rays, up, mask, n, m, k, zmin, zmax, out);
-            default: return correctedPlaneRowT<3, true>(rays, up, mask, n, m, k, zmin, zmax, out);
-        }
-    }
+template <bool kRadialOnly, bool kRow>
+SL_SIMD_INLINE void correctedPlaneRowN(int passes, const float* rays, const float* coord, const uchar* mask, int n,
+                                       const ProjectorModel& m, const PlaneCoeffs& k, float zmin, float zmax,
+                                       float* out) {
     switch (passes) {
-        case 1: return correctedPlaneRowT<1, false>(rays, up, mask, n, m, k, zmin, zmax, out);
-        case 2: return correctedPlaneRowT<2, false>(rays, up, mask, n, m, k, zmin, zmax, out);
-        default: return correctedPlaneRowT<3, false>(rays, up, mask, n, m, k, zmin, zmax, out);
+        case 1: return correctedPlaneRowT<1, kRadialOnly, kRow>(rays, coord, mask, n, m, k, zmin, zmax, out);
+        case 2: return correctedPlaneRowT<2, kRadialOnly, kRow>(rays, coord, mask, n, m, k, zmin, zmax, out);
+        case 3: return correctedPlaneRowT<3, kRadialOnly, kRow>(rays, coord, mask, n, m, k, zmin, zmax, out);
+        case 4: return correctedPlaneRowT<4, kRadialOnly, kRow>(rays, coord, mask, n, m, k, zmin, zmax, out);
+        default: return correctedPlaneRowT<5, kRadialOnly, kRow>(rays, coord, mask, n, m, k, zmin, zmax, out);
     }
 }
+// The row case takes two steps more: the plane of a measured row starts further from the
+// solution (with the usual DLP offset the projector's normalised rows reach about 1, where the
+// radial term bends them most), 141 mm against 26 mm on the test rig at k1 = −0.15, so Newton's
+// quadratic phase begins a step later.
+template <bool kRow>
+SL_SIMD_INLINE void correctedPlaneRowAxis(int passes, const float* rays, const float* coord, const uchar* mask,
+                                          int n, const ProjectorModel& m, const PlaneCoeffs& k, float zmin,
+                                          float zmax, float* out) {
+    if (kRow) passes += 2;
+    if (m.p1 == 0.f && m.p2 == 0.f && m.s == 0.f)
+        return correctedPlaneRowN<true, kRow>(passes, rays, coord, mask, n, m, k, zmin, zmax, out);
+    correctedPlaneRowN<false, kRow>(passes, rays, coord, mask, n, m, k, zmin, zmax, out);
+}
+// `coord` is the measured column, or with `row` the measured row (k: that coordinate's plane).
+SL_SIMD_INLINE void correctedPlaneRowBody(int passes, bool row, const float* rays, const float* coord,
+                                          const uchar* mask, int n, const ProjectorModel& m, const PlaneCoeffs& k,
+                                          float zmin, float zmax, float* out) {
+    if (row) return correctedPlaneRowAxis<true>(passes, rays, coord, mask, n, m, k, zmin, zmax, out);
+    correctedPlaneRowAxis<false>(passes, rays, coord, mask, n, m, k, zmin, zmax, out);
+}
 SL_SIMD_DISPATCH(void, correctedPlaneRow,
-                 (int passes, const float* rays, const float* up, const uchar* mask, int n, const ProjectorModel& m,
-                  const PlaneCoeffs& k, float zmin, float zmax, float* out),
-                 (passes, rays, up, mask, n, m, k, zmin, zmax, out))
+                 (int passes, bool row, const float* rays, const float* coord, const uchar* mask, int n,
+                  const ProjectorModel& m, const PlaneCoeffs& k, float zmin, float zmax, float* out),
+                 (passes, row, rays, coord, mask, n, m, k, zmin, zmax, out))
 
 // Both coordinates measured: each distorted pair (u, v) is undistorted to the ideal pair by
 // three Newton steps of the Brown model on the normalised point (from the distorted point
@@ -491,7 +488,7 @@ cv::Mat rayKnots(const cv::Mat& rays, const CalibrationData& cal) {
 // correctedPlaneRow over the runs of 64-pixel chunks that hold a valid pixel; the others are
 // written as NaN without the Newton steps. A scanned object in front of a dark background
 // leaves most chunks empty.
-void correctedRowRuns(int passes, const float* rays, const float* up, const uchar* mask, int n,
+void correctedRowRuns(int passes, bool row, const float* rays, const float* coord, const uchar* mask, int n,
                       const ProjectorModel& m, const PlaneCoeffs& k, float zmin, float zmax, float* out) {
     constexpr int kChunk = 64;
     auto anyValid = [&](int x0) {
@@ -513,8 +510,8 @@ void correctedRowRuns(int passes, const float* rays, const float* up, const ucha
         x = std::min(n, x + kChunk);  // the run's first chunk, tested above
         while (x < n && anyValid(x) == valid) x = std::min(n, x + kChunk);
         if (valid)
-            correctedPlaneRow(passes, rays + 2 * start, up + start, mask + start, x - start, m, k, zmin, zmax,
-                              out + 3 * start);
+            correctedPlaneRow(passes, row, rays + 2 * start, coord + start, mask + start, x - start, m, k, zmin,
+                              zmax, out + 3 * start);
         else
             std::fill(out + 3 * start, out + 3 * x, kNaN);
     }
@@ -531,24 +528,6 @@ struct Triangulator::Impl {
     PlaneCoeffs planeU, planeV;
     bool projectorDistorted = false;
 
-    // Converts a distorted projector coordinate pair to the ideal (undistorted) pixel pair.
-    cv::Point2d idealProjector(double u, double v) const {
-        const double fx = cal.Kp(0, 0), fy = cal.Kp(1, 1), cx = cal.Kp(0, 2), cy = cal.Kp(1, 2);
-        const double s = cal.Kp(0, 1);
-        const double ny = (v - cy) / fy;
-        const double nx = (u - cx - s * ny) / fx;
-        const cv::Point2d n = undistortNormalised({nx, ny}, cal.kp);
-        return {fx * n.x + s * n.y + cx, fy * n.y + cy};
-    }
-    // Projects a camera-frame point into the projector with distortion (pixels).
-    cv::Point2d projectDistorted(const cv::Vec3d& X) const {
-        const cv::Vec3d P = cal.Rp * X + cal.Tp;
-        const cv::Point2d d = distortNormalised({P[0] / P[2], P[1] / P[2]}, cal.kp);
-        return {cal.Kp(0, 0) * d.x + cal.Kp(0, 1) * d.y + cal.Kp(0, 2),
-                cal.Kp(1, 1) * d.y + cal.Kp(1, 2)};
-    }
-
-    void correctRow(int y, const DecodedMaps& maps, float* out) const;
     struct KnotScratch {
         std::vector<float> dx, dy;  // rays of one row from the knots, or its undistorted pairs
     };
@@ -611,55 +590,6 @@ PointCloud Triangulator::triangulate(const DecodedMaps& maps) const {
     return out;
 }
 
-void Triangulator::Impl::correctRow(int y, const DecodedMaps& maps, float* out) const {
-    // Fixed-point refinement for projector distortion: the decoded coordinates are distorted
-    // projector pixels; with only one of them known the other is predicted from the current
-    // 3-D estimate, the pair is undistorted and the point re-intersected with the ideal plane.
-    const bool hasU = !maps.up.empty(), hasV = !maps.vp.empty();
-    const float* up = hasU ? maps.up.ptr<float>(y) : nullptr;
-    const float* vp = hasV ? maps.vp.ptr<float>(y) : nullptr;
-    const cv::Vec2f* ray = rays.ptr<cv::Vec2f>(y);
-    for (int x = 0; x < rays.cols; ++x) {
-        if (!std::isfinite(out[3 * x + 2])) continue;
-        cv::Vec3d X(out[3 * x], out[3 * x + 1], out[3 * x + 2]);
-        const cv::Vec3d d(ray[x][0], ray[x][1], 1.0);
-        // Rare paths (vp only, or both): iterate to convergence (early exit below).
-        const int iters = (hasU && hasV) ? 1 : 10;
-        for (int it = 0; it < iters; ++it) {
-            const cv::Point2d pred = projectDistorted(X);
-            const cv::Point2d ideal = idealProjector(hasU ? up[x] : pred.x, hasV ? vp[x] : pred.y);
-            // Intersect the ray with the plane(s) of the ideal coordinates.
-            double num = 0, den = 0;
-            auto addPlane = [&](int row, double c) {
-                cv::Vec4d pl;
-                for (int j = 0; j < 4; ++j) pl[j] = Pp(row, j) - c * Pp(2, j);
-                const double s = pl[0] * d[0] + pl[1] * d[1] + pl[2];
-                const double wgt = 1.0 / (pl[0] * pl[0] + pl[1] * pl[1] + pl[2] * pl[2]);
-                num += wgt * s * pl[3];
-                den += wgt * s * s;
-            };
-            if (hasU) addPlane(0, ideal.x);
-            if (hasV) addPlane(1, ideal.y);
-            const double z = -num / den;
-            const double change = std::fabs(z - X[2]);
-            X = z * d;
-            if (change < 1e-5) break;  // mm
-        }
-        bool ok = X[2] > opt.minDepth && X[2] < opt.maxDepth;
-        if (ok && hasU && hasV) {
-            // Epipolar consistency on the undistorted pair (see twoPlaneRow).
-            const cv::Point2d ideal = idealProjector(up[x], vp[x]);
-            const cv::Vec3d P = cal.Rp * X + cal.Tp;
-            const double pu = cal.Kp(0, 0) * P[0] / P[2] + cal.Kp(0, 1) * P[1] / P[2] + cal.Kp(0, 2);
-            const double pv = cal.Kp(1, 1) * P[1] / P[2] + cal.Kp(1, 2);
-            ok = std::hypot(pu - ideal.x, pv - ideal.y) < opt.maxEpipolarError;
-        }
-        out[3 * x] = ok ? static_cast<float>(X[0]) : kNaN;
-        out[3 * x + 1] = ok ? static_cast<float>(X[1]) : kNaN;
-        out[3 * x + 2] = ok ? static_cast<float>(X[2]) : kNaN;
-    }
-}
-
 void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
     const Impl& m = *impl_;
     const cv::Size size(m.cal.frameWidth, m.cal.frameHeight);
@@ -714,13 +644,13 @@ void Triangulator::triangulate(const DecodedMaps& maps, PointCloud& out) const {
                     planeRowStreaming(rays, maps.up.ptr<float>(y), mask, size.width, m.planeU, m.opt.minDepth,
                                       m.opt.maxDepth, o);
             }
-            else if (hasU)
-                correctedRowRuns(passes, rays, maps.up.ptr<float>(y), mask, size.width, m.model, m.planeU,
-                                 m.opt.minDepth, m.opt.maxDepth, o);
+            else if (correct)  // one coordinate, corrected
+                correctedRowRuns(passes, !hasU, rays, hasU ? maps.up.ptr<float>(y) : maps.vp.ptr<float>(y), mask,
+                                 size.width, m.model, hasU ? m.planeU : m.planeV, m.opt.minDepth, m.opt.maxDepth,
+                                 o);
             else
                 planeRow(rays, maps.vp.ptr<float>(y), mask, size.width, m.planeV, m.opt.minDepth,
                          m.opt.maxDepth, o);
-            if (correct && hasV && !hasU) m.correctRow(y, maps, o);
         }
     });
 }

@@ -1,10 +1,9 @@
 // Triangulator: turns decoded projector coordinates into an organised point cloud in the
 // camera frame (mm, NaN for invalid points, spec §2). Camera lens distortion is handled by
 // per-pixel rays precomputed once per calibration on the *raw* camera grid, so `up`/`vp` are
-// never resampled; projector distortion is optionally corrected (up only: Newton steps on the
-// depth along the ray; both: the measured pair undistorted by Newton steps; vp only: a short
-// fixed-point iteration). Both directions are intersected in closed form (least squares over
-// two planes).
+// never resampled; projector distortion is optionally corrected (up or vp only: Newton steps
+// on the depth along the ray; both: the measured pair undistorted by Newton steps). Both
+// directions are intersected in closed form (least squares over two planes).
 #pragma once
 
 #include <memory>
@@ -28,7 +27,7 @@ struct PointCloud {
 struct TriangulatorOptions {
     bool correctProjectorDistortion = false;
     // Up only: Newton steps from the plane of the measured column (2: a few µm even with
-    // k1 = −0.15); 1..3.
+    // k1 = −0.15); 1..3. Vp only takes two steps more (its start is further off).
     int projectorDistortionIterations = 2;
     // Points outside this depth range (mm) are marked invalid (guards against points behind
     // the camera and near-parallel ray/plane intersections).
