@@ -148,7 +148,9 @@ TEST_P(CodecRoundTrip, IdealCameraRecoversProjectorCoordinates) {
     auto dec = CodecRegistry::instance().createDecoder(tc.codec, params);
     ASSERT_EQ(enc->numPatterns(), dec->numPatterns());
     const test::IdealScene scene = test::makeAffineScene(kCamera, kScreen);
-    const DecodedMaps maps = dec->decode(test::renderIdeal(*enc, scene));
+    // Full white reads 250: a camera sample of 255 counts as clipped, and the phase decoders
+    // mask it (PhaseCodecs.ClippedSamplesAreMaskedNotMisplaced).
+    const DecodedMaps maps = dec->decode(test::renderIdeal(*enc, scene, 250.f / 255.f));
 
     ASSERT_EQ(maps.mask.size(), kCamera);
     ASSERT_EQ(maps.shading.size(), kCamera);
@@ -226,6 +228,33 @@ TEST(PhaseShift2x3, InconsistentCueIsMaskedNotMisplaced) {
     // Outside the corrupted block everything still decodes.
     const auto e = test::coordinateError(maps.up, scene.u, maps.mask, scene.valid);
     EXPECT_LT(e.max, 0.25);
+}
+
+// Defect guard: the original decodes pixels whose samples clipped at 255 (an over-exposed scene,
+// a specular highlight) as valid, and the clipped sample bends the phase: with the surface 20 %
+// brighter than the camera's range, every pixel whose brightest sample exceeds 255 is off by up
+// to several degrees of phase (px at the fine pitch, tens of px for the one-period code). Such
+// pixels are masked; the others decode as in the ideal round trip.
+TEST(PhaseCodecs, ClippedSamplesAreMaskedNotMisplaced) {
+    for (const char* name : {"PhaseShift2x3", "PhaseShift3"}) {
+        const CodecParams params{kScreen.width, kScreen.height, CodecDir::Horizontal};
+        auto enc = CodecRegistry::instance().createEncoder(name, params);
+        auto dec = CodecRegistry::instance().createDecoder(name, params);
+        const test::IdealScene scene = test::makeAffineScene(kCamera, kScreen);
+        const FrameSequence frames = test::renderIdeal(*enc, scene, 1.2f);
+        const DecodedMaps maps = dec->decode(frames);
+        cv::Mat clipped(kCamera, CV_8U, cv::Scalar(0));
+        for (const cv::Mat& f : frames) clipped |= f == 255;
+        const int clippedValid = cv::countNonZero(clipped & maps.mask);
+        EXPECT_EQ(clippedValid, 0) << name << ": pixels with a clipped sample kept";
+        const auto e = test::coordinateError(maps.up, scene.u, maps.mask, scene.valid);
+        const double maxErr = std::string(name) == "PhaseShift2x3" ? 0.25 : 4.0;  // the round trip's bounds
+        std::printf("%s at albedo 1.2: %d pixels valid, largest error %.3f px\n", name, e.count, e.max);
+        // Which pixels escape clipping depends on the phase (measured: 5 % for PhaseShift2x3,
+        // whose six samples must all stay below 255, 19 % for PhaseShift3).
+        EXPECT_GT(e.count, 0.02 * cv::countNonZero(scene.valid)) << name << ": the unclipped pixels decode";
+        EXPECT_LE(e.max, maxErr) << name;
+    }
 }
 
 // Defect guard (spec §1.14): the original compares each bit plane against (on - off) instead

@@ -1,5 +1,7 @@
 // PhaseShift2x3 (spec §1.9), the recommended codec: per direction a 3-step phase shift with
 // 16 periods plus a 3-step single-period cue, unwrapped temporally with a consistency test.
+// A pixel with a clipped (255) sample in any of the six frames is masked: the clipped sample
+// bends its phase (the original decoded it).
 // The internal Calibration codec (spec §1.17) is the same pattern set in both directions with
 // a lower modulation threshold.
 #pragma once

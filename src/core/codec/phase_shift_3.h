@@ -1,7 +1,8 @@
 // PhaseShift3 (spec §1.5): three full-screen sinusoids with one period across the screen,
 // rounded to 8 bits. Decoded directly from the 3-step phase (no blur of up); pixels where the
 // phase jumps (the single period wraps at the screen edge, or the depth is discontinuous) are
-// masked by a central-difference test instead of the original's blur + Sobel.
+// masked by a central-difference test instead of the original's blur + Sobel, and so are
+// pixels with a clipped (255) sample.
 #pragma once
 
 #include "core/codec/codec.h"

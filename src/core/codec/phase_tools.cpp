@@ -184,6 +184,27 @@ __attribute__((target("avx2,fma"))) void phase3RowAvx2(const uchar* f0, const uc
 #endif
 SL_SIMD_DISPATCH_HAND_AVX2(void, phase3Row, (const uchar* f0, const uchar* f1, const uchar* f2, int n, float scale, float minShading, float* coord, uchar* mask, uchar* shading), (f0, f1, f2, n, scale, minShading, coord, mask, shading))
 
+// mask = 0 where any of the K rows reads 255: a clipped sample bends the phase by an amount the
+// pixel cannot tell (with a third of a 3-step sinusoid clipped, tens of degrees), so the pixel
+// is masked rather than triangulated off its surface (an over-exposed scene, a specular
+// highlight).
+template <int K>
+SL_SIMD_INLINE void maskClippedRowT(const uchar* const* rows, int n, uchar* __restrict mask) {
+    const uchar* r[K];
+    for (int k = 0; k < K; ++k) r[k] = rows[k];
+    for (int x = 0; x < n; ++x) {
+        uchar m = r[0][x];
+        for (int k = 1; k < K; ++k) m = r[k][x] > m ? r[k][x] : m;
+        mask[x] = m == 255 ? 0 : mask[x];
+    }
+}
+SL_SIMD_INLINE void maskClippedRowBody(const uchar* const* rows, int count, int n, uchar* mask) {
+    if (count == 6) return maskClippedRowT<6>(rows, n, mask);
+    maskClippedRowT<3>(rows, n, mask);
+}
+SL_SIMD_DISPATCH(void, maskClippedRow, (const uchar* const* rows, int count, int n, uchar* mask),
+                 (rows, count, n, mask))
+
 // Shading is always computed (it keeps the kernels branch-free); a scratch image receives it
 // when the caller does not want it.
 cv::Mat* allocate(const cv::Size& s, cv::Mat& coord, cv::Mat& mask, cv::Mat* shading,
@@ -296,16 +317,19 @@ void decodePhaseCue3(const FrameSequence& frames, int first, const PhaseCue3Para
                 phaseCue3RowGamma(r, s.width, corr, periods, scale, p.minShading, p.maxCueResidual,
                                   rows.row(0), rows.row(1), rows.row(2), rows.row(3), coord.ptr<float>(y),
                                   mask.ptr<uchar>(y), shading->ptr<uchar>(y));
+                maskClippedRow(r, 6, s.width, mask.ptr<uchar>(y));
             }
         });
         return;
     }
     cv::parallel_for_(cv::Range(0, s.height), [&](const cv::Range& r) {
-        for (int y = r.start; y < r.end; ++y)
-            phaseCue3Row(f[0].ptr<uchar>(y), f[1].ptr<uchar>(y), f[2].ptr<uchar>(y),
-                         f[3].ptr<uchar>(y), f[4].ptr<uchar>(y), f[5].ptr<uchar>(y), s.width,
-                         periods, scale, p.minShading, p.maxCueResidual, coord.ptr<float>(y),
-                         mask.ptr<uchar>(y), shading->ptr<uchar>(y));
+        for (int y = r.start; y < r.end; ++y) {
+            const uchar* rows[6] = {f[0].ptr<uchar>(y), f[1].ptr<uchar>(y), f[2].ptr<uchar>(y),
+                                    f[3].ptr<uchar>(y), f[4].ptr<uchar>(y), f[5].ptr<uchar>(y)};
+            phaseCue3Row(rows[0], rows[1], rows[2], rows[3], rows[4], rows[5], s.width, periods, scale, p.minShading,
+                         p.maxCueResidual, coord.ptr<float>(y), mask.ptr<uchar>(y), shading->ptr<uchar>(y));
+            maskClippedRow(rows, 6, s.width, mask.ptr<uchar>(y));
+        }
     });
 }
 
@@ -327,9 +351,10 @@ void decodePhase3(const FrameSequence& frames, int first, float extent, float mi
         for (int y = r.start; y < r.end; ++y) {
             float* c = coord.ptr<float>(y);
             uchar *m = mask.ptr<uchar>(y), *sh = shading->ptr<uchar>(y);
-            phase3Row(f[0].ptr<uchar>(y), f[1].ptr<uchar>(y), f[2].ptr<uchar>(y), s.width, scale, minShading, c, m,
-                      sh);
+            const uchar* rows[3] = {f[0].ptr<uchar>(y), f[1].ptr<uchar>(y), f[2].ptr<uchar>(y)};
+            phase3Row(rows[0], rows[1], rows[2], s.width, scale, minShading, c, m, sh);
             kernels::maskWrapRow(c, sh, extent, K, s.width, m);
+            maskClippedRow(rows, 3, s.width, m);
         }
     });
 }

@@ -58,14 +58,15 @@ double estimateCueGamma(const cv::Mat* frames, int periods, float minShading);
 // Decodes frames[first .. first+5] (3 fine, 3 cue) into `coord` (CV_32F, projector pixels)
 // and `mask` (CV_8U 0/255). Writes `shading` (CV_8U, sat8(3B) of the fine frames) if non-null.
 // Unwrapping: P = round((n*phi_c - phi_f)/2pi) taken modulo n (the cue wraps at the screen
-// edge), pixels failing the consistency test are masked. With p.correctGamma, both phases are
-// first corrected for a measured projector γ (when it is not 1). Parallel over rows.
+// edge), pixels failing the consistency test are masked, and so are pixels with a clipped
+// (255) sample in any of the six frames. With p.correctGamma, both phases are first corrected
+// for a measured projector γ (when it is not 1). Parallel over rows.
 void decodePhaseCue3(const FrameSequence& frames, int first, const PhaseCue3Params& p,
                      cv::Mat& coord, cv::Mat& mask, cv::Mat* shading);
 
 // Single 3-step phase (one period over `extent`): coord = phi * extent / 2pi, shading = sat8(3B),
-// mask = 3B > minShading; with wrapGuard, also masked where noise could carry the phase across
-// its wrap (kernels::measureWrapNoise). Parallel over rows.
+// mask = 3B > minShading and no clipped (255) sample; with wrapGuard, also masked where noise
+// could carry the phase across its wrap (kernels::measureWrapNoise). Parallel over rows.
 void decodePhase3(const FrameSequence& frames, int first, float extent, float minShading,
                   cv::Mat& coord, cv::Mat& mask, cv::Mat* shading, bool wrapGuard = false);
 
