@@ -21,6 +21,9 @@ namespace sl::cli {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+// Above this share of pixels with a clipped sample the report warns of over-exposure (a few
+// specular highlights, as in the example skull capture (0.006 %), stay below it).
+constexpr double kOverExposedPct = 1.0;
 
 double msSince(Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -118,9 +121,22 @@ int runReconstruct(const Args& args) {
     const double decodeMs = steady(decodeTimes), triMs = steady(triTimes);
     const std::string timing = repeat > 1 ? ", median of " + std::to_string(repeat - 1) + " after the first" : ", one cold call";
 
+    // Pixels with a clipped sample: the decoders mask them, so an over-exposed capture comes out
+    // sparse; say so, with the remedy.
+    cv::Mat clipped(frames[0].size(), CV_8U, cv::Scalar(0));
+    for (const cv::Mat& f : frames) clipped |= f == 255;
+    const double clippedPct = 100.0 * cv::countNonZero(clipped) / clipped.total();
+    const bool overExposed = clippedPct > kOverExposedPct;
+    if (overExposed)
+        std::fprintf(stderr,
+                     "slstudio-cli reconstruct: warning: %.1f %% of the pixels of %s read 255 (clipped) in some "
+                     "frame; the decoders mask them: lower the camera exposure or gain, or the projector "
+                     "brightness\n",
+                     clippedPct, framesDir.c_str());
     const int valid = cloud.countValid();
     if (valid == 0) {
-        std::cerr << "slstudio-cli reconstruct: no valid points (mask empty); nothing written\n";
+        std::cerr << "slstudio-cli reconstruct: no valid points (mask empty)"
+                  << (overExposed ? ", the frames are over-exposed (see above)" : "") << "; nothing written\n";
         return kFailure;
     }
     if (args.has("up")) writeCoordinate(args.get("up"), maps.up, maps.mask, cal.screenResX, "up");
@@ -142,6 +158,7 @@ int runReconstruct(const Args& args) {
         }
     std::printf("frames:        %zu x %dx%d from %s (read %.1f ms)\n", frames.size(),
                 frames[0].cols, frames[0].rows, framesDir.c_str(), readMs);
+    std::printf("clipped:       %.1f %% of the pixels (a 255 in some frame; masked)\n", clippedPct);
     std::printf("codec:         %s, direction %s, projector %dx%d\n", codec.c_str(),
                 toString(dir).c_str(), cal.screenResX, cal.screenResY);
     std::printf("valid points:  %d of %d (%.1f %%)\n", valid, cloud.xyz.rows * cloud.xyz.cols,

@@ -187,6 +187,41 @@ TEST(SimCli, AccuracyDescribesTheRigItWasGiven) {
         << text;
 }
 
+// An over-exposed capture (the default rig with 2.4 times its responsivity) decodes sparse,
+// since the decoders mask clipped samples; `reconstruct` says how many pixels clipped and what
+// to do, and keeps quiet about a normal exposure.
+TEST(SimCli, ReconstructWarnsOfAnOverExposedCapture) {
+    const std::string dir = test::makeTempDir("clipcli");
+    fs::create_directories(dir + "/rig");
+    sim::VirtualRig::loadDefault().calibration.save(dir + "/rig/calibration.xml");
+    std::ofstream(dir + "/rig/rig.yml") << "%YAML:1.0\n---\ncalibration: \"calibration.xml\"\n"
+                                           "camera:\n   responsivity: 30.\n";
+    std::string log;
+    for (const bool bright : {false, true}) {
+        const std::string out = dir + (bright ? "/bright" : "/normal");
+        ASSERT_EQ(test::runCommand(cli() + " simulate --codec PhaseShift2x3 --scene " + writeScene(dir) + " --out " +
+                                       out + (bright ? " --rig " + dir + "/rig/rig.yml" : ""),
+                                   &log),
+                  0)
+            << log;
+        const int rc = test::runCommand(cli() + " reconstruct --codec PhaseShift2x3 --calibration " + out +
+                                            "/calibration.xml --frames " + out + " --out " + out + "/c.ply",
+                                        &log);
+        EXPECT_EQ(rc, 0) << log;
+        const double clipped = valueOf(log, "clipped");
+        if (bright) {
+            EXPECT_GT(clipped, 5.0) << log;
+            EXPECT_NE(log.find("warning: "), std::string::npos) << log;
+            EXPECT_NE(log.find("lower the camera exposure"), std::string::npos) << log;
+        } else {
+            // The near ball's brightest pixels clip: 0.2 %, below the 1 % that warns.
+            EXPECT_GE(clipped, 0.0) << log;
+            EXPECT_LT(clipped, 1.0) << log;
+            EXPECT_EQ(log.find("warning"), std::string::npos) << log;
+        }
+    }
+}
+
 // The virtual rig's projector has lens distortion (kp k1 = −0.02): `reconstruct` corrects it by
 // default, as the application does, and --ignore-projector-distortion gives the original's
 // camera-only triangulation, which bends the surface by millimetres at the image edges.
