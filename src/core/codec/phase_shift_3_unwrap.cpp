@@ -473,6 +473,7 @@ bool buildLevelZeroRuns(float* U, const int8_t* jump, const uchar* st, int w, in
         }
     }
     const int32_t n = static_cast<int32_t>(rs.x0.size());
+    rs.rowStart[h] = n;  // rows 0 and h − 1 hold no run; the table stays sorted for runRow
     rs.root.resize(n), rs.rootPot.resize(n);
     rs.size.assign(n, 0);
     rs.lo.assign(n, 1e30f), rs.hi.assign(n, -1e30f);
