@@ -334,15 +334,15 @@ struct ProjectorModel {
 // of u taken as ideal, each pass is a Newton step on z of f(z) = column(distort(project(z·d))) − u,
 // with the exact derivative (the chain through the projection and the Brown model): quadratic
 // convergence, two divisions per step and no inner undistortion loop. With kRow the same for the
-// measured row v (`up` holds it, `k` is the row plane). Branch-free over every pixel of the row
+// measured row v (`coord` holds it, `k` is the row plane). Branch-free over every pixel of the row
 // (masked ones are computed and dropped), which vectorises; the pass count is a template
 // parameter so that the pixel loop is the innermost loop.
 template <int kPasses, bool kRadialOnly, bool kRow>
-SL_SIMD_INLINE void correctedPlaneRowT(const float* __restrict rays, const float* __restrict up,
+SL_SIMD_INLINE void correctedPlaneRowT(const float* __restrict rays, const float* __restrict coord,
                                        const uchar* __restrict mask, int n, const ProjectorModel& m,
                                        const PlaneCoeffs& k, float zmin, float zmax, float* __restrict out) {
     for (int i = 0; i < n; ++i) {
-        const float X0 = rays[2 * i], X1 = rays[2 * i + 1], c0 = up[i];
+        const float X0 = rays[2 * i], X1 = rays[2 * i + 1], c0 = coord[i];
         const float a = k.a0 * X0 + k.a1 * X1 + k.a2, b = k.b0 * X0 + k.b1 * X1 + k.b2;
         float zi = -(k.a3 + c0 * k.b3) / (a + c0 * b);
         // The ray's direction in the projector frame: P(z) = A·z + t.
