@@ -10,6 +10,7 @@
 
 #include "core/calibration/calibration_data.h"
 #include "core/codec/codec.h"
+#include "core/codec/phase_ripple.h"
 #include "core/codec/phase_tools.h"
 #include "core/io/frame_sequence_io.h"
 #include "core/triangulation/triangulator.h"
@@ -264,6 +265,23 @@ TEST(RealGeometry, RealCapturesOfALinearProjectorAreNotCorrected) {
         ASSERT_EQ(cal.size(), 12u) << name;
         EXPECT_EQ(pstools::estimateCueGamma(cal.data(), 16, 10.f), 1.0) << name << ", columns";
         EXPECT_EQ(pstools::estimateCueGamma(cal.data() + 6, 16, 10.f), 1.0) << name << ", rows";
+    }
+    // The one-period estimate on the raw 3-step phase of the single-period captures: skull_3ps
+    // (the 2x3 cue frames) and each calibration sequence's cue blocks (frames 3–5 columns,
+    // 9–11 rows), whose checkerboards put a strong albedo pattern over the phase.
+    auto onePeriodGamma = [](const FrameSequence& f, int first, float extent) {
+        cv::Mat coord, mask;
+        pstools::decodePhase3(f, first, extent, 10.f, coord, mask, nullptr, true);
+        return kernels::correctOnePeriodGamma(coord, mask, extent, kernels::PhaseFormula::ThreeStep);
+    };
+    const CalibrationData calib = CalibrationData::load(examplePath("calibration/calibration.xml"));
+    const float W = static_cast<float>(calib.screenResX), H = static_cast<float>(calib.screenResY);
+    EXPECT_EQ(onePeriodGamma(skull, 3, W), 1.0) << "skull_3ps";
+    for (int i = 1; i <= 6; ++i) {
+        const std::string name = "calibration/calseq" + std::to_string(i);
+        const FrameSequence cal = readFrameSequence(examplePath(name));
+        EXPECT_EQ(onePeriodGamma(cal, 3, W), 1.0) << name << ", columns";
+        EXPECT_EQ(onePeriodGamma(cal, 9, H), 1.0) << name << ", rows";
     }
 }
 

@@ -129,8 +129,9 @@ TEST_P(Robustness, ProjectorGammaCausesNoGrossErrors) {
         // it decided on the linearised match alone, 385 before that had a margin test). PhaseShiftDescatter
         // fits gamma by the constancy of its fine/cue amplitude ratio and linearises
         // (phase_shift_descatter.cpp): 76.2 % valid (82 % at gamma 1 without noise, its
-        // single-axis ambiguity mask), 0.71 px rms. The others are insensitive or one-period (no
-        // period to get wrong): 99.3–100 % valid.
+        // single-axis ambiguity mask), 0.71 px rms. The one-period codecs measure gamma by the
+        // ripple of their bend (CueGamma.OnePeriodCodecs…); the others are insensitive: 99.3–100 %
+        // valid.
         EXPECT_GE(o.err.completeness(), name == "PhaseShiftDescatter" ? 0.7 : 0.97) << name;
     }
 }
@@ -254,6 +255,38 @@ TEST(CueGamma, PhaseShift3UnwrapUndoesTheRipple) {
         EXPECT_LE(o.err.rms, 0.8) << "gamma " << gamma;
         EXPECT_EQ(o.err.bad, 0) << "gamma " << gamma;
         EXPECT_GE(o.err.completeness(), 0.97) << "gamma " << gamma;
+    }
+}
+
+// The one-period codecs have no second phase either: through an uncompensated gamma their phase
+// is bent by a known function of itself (kernels::phaseThroughGamma), which on this view was
+// 29–30 px rms (PhaseShift3, PhaseShift3FastWrap, PhaseShift2p1) and 1.5 px (PhaseShift4) at
+// gamma 2.2, under the Robustness test's bound of 5 % of the axis but far from decoded. The
+// decoders measure γ by the ripple the bend leaves on the view and undo it
+// (kernels::correctOnePeriodGamma): the error must stay within twice that at gamma 1 with the
+// same noise (the crushed dark half of the sinusoid is noisier), and gamma 1 must be left alone.
+TEST(CueGamma, OnePeriodCodecsMeasureAndUndoProjectorGamma) {
+    const SyntheticView view = planeView();
+    for (const char* name : {"PhaseShift3", "PhaseShift4", "PhaseShift3FastWrap", "PhaseShift2p1"}) {
+        double linear = 0;
+        for (double gamma : {1.0, 1.6, 2.2}) {
+            Radiometry rad;
+            rad.gamma = gamma;
+            rad.noiseSigma = 1.0;
+            const CodecParams p{kW, kH, CodecDir::Horizontal};
+            auto enc = CodecRegistry::instance().createEncoder(name, p);
+            auto dec = CodecRegistry::instance().createDecoder(name, p);
+            const DecodedMaps m = dec->decode(renderFrames(*enc, view, rad));
+            const CoordError e = compareCoord(m.up, view.u, m.mask, 0.05 * kW);
+            std::printf("[ cue gamma ] %s gamma %.1f: rms %.3f px, max %.3f px, valid %.1f %%\n", name, gamma, e.rms,
+                        e.maxAbs, 100 * e.completeness());
+            if (gamma == 1.0) linear = e.rms;
+            // Measured: at gamma 1 1.10 / 0.97 / 1.10 / 1.82 px rms (PhaseShift3 / 4 / FastWrap /
+            // 2p1), at 2.2 1.67 / 0.99 / 1.67 / 3.09 px.
+            EXPECT_LE(e.rms, 2.0 * linear) << name << ", gamma " << gamma;
+            EXPECT_EQ(e.bad, 0) << name << ", gamma " << gamma;
+            EXPECT_GE(e.completeness(), 0.97) << name << ", gamma " << gamma;
+        }
     }
 }
 

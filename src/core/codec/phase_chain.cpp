@@ -1,5 +1,7 @@
 #include "core/codec/phase_chain.h"
 
+#include "core/codec/phase_ripple.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -13,17 +15,19 @@ namespace {
 
 // Whether a group is a 3-step group of the shifts 0, 2π/3, 4π/3 (either sense), whose phase a
 // projector γ bends by kernels::GammaPhaseCorrection's function.
-bool isThreeStep(const kernels::StepWeights& w) {
-    if (w.size() != 3) return false;
+// Whether w is the uniform n-step group from phase 0 (either sense).
+bool isUniform(const kernels::StepWeights& w, int n) {
+    if (w.size() != n) return false;
     for (int sign : {+1, -1}) {
-        const kernels::StepWeights u = kernels::StepWeights::uniform(3, 0.0, sign);
+        const kernels::StepWeights u = kernels::StepWeights::uniform(n, 0.0, sign);
         bool same = true;
-        for (int k = 0; k < 3; ++k)
+        for (int k = 0; k < n; ++k)
             same &= std::fabs(u.c[k] - w.c[k]) < 1e-5f && std::fabs(u.s[k] - w.s[k]) < 1e-5f;
         if (same) return true;
     }
     return false;
 }
+bool isThreeStep(const kernels::StepWeights& w) { return isUniform(w, 3); }
 
 // The γ sample of row y: every group's phase at every step-th pixel that is unclipped and whose
 // shading group's amplitude passes the mask threshold. Recomputed by one scalar rule rather
@@ -159,6 +163,13 @@ AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& 
         });
     };
     run(nullptr);
+    // A one-period group has no second phase to check it against: the ripple of its bend on
+    // the scene's surfaces measures γ instead (kernels::correctOnePeriodGamma).
+    const bool onePeriod = G == 1 && std::abs(groups[0].period - axis.length) < 1e-6 * axis.length;
+    if (opt.correctGamma && onePeriod && (isThreeStep(groups[0].weights) || isUniform(groups[0].weights, 4)))
+        kernels::correctOnePeriodGamma(out.coord, out.mask, axis.length,
+                                       isThreeStep(groups[0].weights) ? kernels::PhaseFormula::ThreeStep
+                                                                      : kernels::PhaseFormula::FourStep);
     if (!measure) return out;
     kernels::ChainSample sample(G);  // in row order, whatever the threads' schedule
     for (const kernels::ChainSample& slot : sampled)

@@ -25,7 +25,9 @@ struct PhaseChainOptions {
     bool maskSaturated = true;   // mask pixels where any frame of the chain reads 255
     // Measure an uncompensated projector γ by the chain's consistency and undo its bend of the
     // 3-step groups' phases (kernels::gammaFromChainConsistency; chains of two or more groups
-    // with a 3-step group). A linear projector costs one probe on a ~1500-pixel sample.
+    // with a 3-step group). A linear projector costs one probe on a ~1500-pixel sample. A
+    // single uniform 3- or 4-step group of one period across the axis measures it by the ripple
+    // of its bend instead (kernels::correctOnePeriodGamma).
     bool correctGamma = true;
     // A one-period chain (a single group whose period is the axis): mask the pixels that noise
     // could carry across the phase's wrap, which would decode a whole axis away

@@ -732,7 +732,59 @@ void threeStepThroughGamma(double theta, double gamma, double& phase, double& de
     phase = std::atan2(S, C);
     depth = M > 0 ? 2.0 * std::hypot(S, C) / M : 0.0;
 }
-GammaPhaseCorrection::GammaPhaseCorrection(double gamma) {
+double phaseThroughGamma(PhaseFormula formula, double theta, double gamma) {
+    const auto response = [gamma](double v) { return std::pow(std::max(0.0, v), gamma); };
+    const auto sinusoid = [&](double shift) { return response(0.5 + 0.5 * std::cos(theta - shift)); };
+    double phase = theta;
+    switch (formula) {
+    case PhaseFormula::ThreeStep: {
+        double depth;
+        threeStepThroughGamma(theta, gamma, phase, depth);
+        break;
+    }
+    case PhaseFormula::FourStep: {
+        double S = 0, C = 0;
+        for (int k = 0; k < 4; ++k) {
+            const double v = sinusoid(k * CV_PI / 2);
+            S += v * std::sin(k * CV_PI / 2);
+            C += v * std::cos(k * CV_PI / 2);
+        }
+        phase = std::atan2(S, C);
+        break;
+    }
+    case PhaseFormula::SectorRatio: {
+        // The sector of the largest sample and the ratio (mid − min)/(max − min), linearised as
+        // for sinusoids: θ = centre ± atan(√3·r/(2 − r)) from the sector's start.
+        const double f[3] = {sinusoid(0), sinusoid(2 * CV_PI / 3), sinusoid(4 * CV_PI / 3)};
+        const double mx = std::max({f[0], f[1], f[2]}), mn = std::min({f[0], f[1], f[2]});
+        const double md = f[0] + f[1] + f[2] - mx - mn;
+        const double r = mx > mn ? (md - mn) / (mx - mn) : 0.0;
+        const double g = std::atan2(std::sqrt(3.0) * r, 2.0 - r);
+        const double third = 2 * CV_PI / 3;
+        if (f[0] > f[1] && f[1] >= f[2]) phase = g;
+        else if (f[1] >= f[0] && f[0] > f[2]) phase = third - g;
+        else if (f[1] > f[2] && f[2] >= f[0]) phase = third + g;
+        else if (f[2] >= f[1] && f[1] > f[0]) phase = 2 * third - g;
+        else if (f[2] > f[0] && f[0] >= f[1]) phase = 2 * third + g;
+        else phase = 3 * third - g;
+        break;
+    }
+    case PhaseFormula::TwoPlusOne: {
+        // Grey levels / 255: the truncated 8-bit sinusoids average 127, a grey level below the
+        // flat frame, and the decoder removes that offset in proportion to the amplitude.
+        const double mean = 127.0 / 255, amp = 127.5 / 255, flat = response(128.0 / 255);
+        const double delta = (127.0 - 128.0) / 127.5;
+        double c = response(mean + amp * std::cos(theta)) - flat;
+        double s = response(mean + amp * std::sin(theta)) - flat;
+        const double off = delta * std::hypot(c, s);
+        phase = std::atan2(s - off, c - off);
+        break;
+    }
+    }
+    return phase < 0 ? phase + 2 * CV_PI : phase;
+}
+
+GammaPhaseCorrection::GammaPhaseCorrection(double gamma, PhaseFormula formula) {
     if (std::abs(gamma - 1.0) < 0.03) return;  // below the noise of the estimate
     // Forward map θ -> measured phase on a fine grid (monotone, error 2π-periodic and well
     // below π), extended by a quarter turn on each side, then inverted by one merge walk.
@@ -740,10 +792,8 @@ GammaPhaseCorrection::GammaPhaseCorrection(double gamma) {
     std::vector<double> th(M + 2 * pad + 1), est(M + 2 * pad + 1);
     for (int j = -pad; j <= M + pad; ++j) {
         const double t = 2 * CV_PI * j / M;
-        double ph, d;
-        threeStepThroughGamma(t, gamma, ph, d);
         th[j + pad] = t;
-        est[j + pad] = t + std::remainder(ph - t, 2 * CV_PI);
+        est[j + pad] = t + std::remainder(phaseThroughGamma(formula, t, gamma) - t, 2 * CV_PI);
     }
     lut_.resize(kBins + 1);
     size_t j = 0;
@@ -757,9 +807,11 @@ GammaPhaseCorrection::GammaPhaseCorrection(double gamma) {
     }
 }
 
-const GammaPhaseCorrection& GammaPhaseCorrection::shared(double gamma) {
-    const long key = std::lround(gamma * 100);
-    return sharedByKey<GammaPhaseCorrection>(key, [&] { return GammaPhaseCorrection(key / 100.0); });
+const GammaPhaseCorrection& GammaPhaseCorrection::shared(double gamma, PhaseFormula formula) {
+    const long hundredths = std::lround(gamma * 100);
+    const long key = 1000 * static_cast<long>(formula) + hundredths;
+    return sharedByKey<GammaPhaseCorrection>(
+        key, [&] { return GammaPhaseCorrection(hundredths / 100.0, formula); });
 }
 
 namespace {

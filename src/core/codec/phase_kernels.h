@@ -198,13 +198,27 @@ struct RowScratch {
 // ½ + ½cos(θ − φk) (shifts 0, 2π/3, 4π/3 in any order): the measured phase and modulation depth
 // (amplitude / mean) at true phase θ. For γ = 1 they are θ and 1.
 void threeStepThroughGamma(double theta, double gamma, double& phase, double& depth);
-// Inverts the 3-step phase error of such a response (up to ±0.28 rad at γ = 2.2): a table from
-// measured to true phase. A no-op when γ is within 0.03 of 1.
+// Per-pixel phase formulas of the library's one-group decoders. Through a power-law projector
+// response v^γ each bends the phase by a function of the phase alone: the camera's gain and
+// ambient light, and the projector's black level, cancel in every one of them.
+enum class PhaseFormula {
+    ThreeStep,    // atan2 of three samples shifted by 2π/3 (PhaseShift3, the 3-step groups)
+    FourStep,     // atan2 of four samples shifted by π/2 (PhaseShift4)
+    SectorRatio,  // the sector intensity ratio of three samples (PhaseShift3FastWrap)
+    TwoPlusOne,   // atan2 of two quadrature samples less a flat mid-grey frame (PhaseShift2p1)
+};
+// The phase that `formula` measures, in [0, 2π), at true phase θ of full-contrast sinusoids
+// ½ + ½cos(θ − δk) seen through v^γ (TwoPlusOne: the flat frame is mid-grey, 128/255, and the
+// sinusoids are the truncated 8-bit ones, a grey level darker on average, as its decoder
+// assumes). For γ = 1 every formula gives θ (TwoPlusOne to 1e-4 rad).
+double phaseThroughGamma(PhaseFormula formula, double theta, double gamma);
+// Inverts the phase error of such a response (3-step: up to ±0.28 rad at γ = 2.2): a table
+// from measured to true phase. A no-op when γ is within 0.03 of 1.
 class GammaPhaseCorrection {
 public:
-    explicit GammaPhaseCorrection(double gamma);
+    explicit GammaPhaseCorrection(double gamma, PhaseFormula formula = PhaseFormula::ThreeStep);
     // The table for γ rounded to hundredths, built once per process and shared (thread-safe).
-    static const GammaPhaseCorrection& shared(double gamma);
+    static const GammaPhaseCorrection& shared(double gamma, PhaseFormula formula = PhaseFormula::ThreeStep);
     bool active() const { return !lut_.empty(); }
     void apply(float* phase, int n) const;  // in place, [0, 2π)
 

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/codec/phase_chain.h"
+#include "core/codec/phase_ripple.h"
 
 namespace sl {
 
@@ -83,6 +84,9 @@ AxisMaps PhaseShift2p1Decoder::decodeAxis(const cv::Mat* frames, const CodecAxis
             kernels::maskWrapRow(u, amp8.data(), L, K, n, m);
         }
     });
+    // An uncompensated projector γ bends the phase: the flat frame is not the sinusoids' mean
+    // through it (kernels::correctOnePeriodGamma).
+    kernels::correctOnePeriodGamma(out.coord, out.mask, L, kernels::PhaseFormula::TwoPlusOne);
     return out;
 }
 

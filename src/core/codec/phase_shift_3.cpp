@@ -2,6 +2,7 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "core/codec/phase_ripple.h"
 #include "core/codec/phase_tools.h"
 #include "core/util/simd_dispatch.h"
 
@@ -74,6 +75,7 @@ DecodedMaps PhaseShift3Decoder::decode(const FrameSequence& frames) const {
         const float W = static_cast<float>(params_.screenCols);
         // One period: with the wrap guard (pixels that noise could carry across the phase's wrap).
         pstools::decodePhase3(frames, 0, W, kMinShading, out.up, out.mask, &out.shading, true);
+        kernels::correctOnePeriodGamma(out.up, out.mask, W, kernels::PhaseFormula::ThreeStep);
         maskCoordinateJumps(out.up, W / 8.f, out.mask);
         first = 3;
     }
@@ -82,6 +84,7 @@ DecodedMaps PhaseShift3Decoder::decode(const FrameSequence& frames) const {
         cv::Mat maskV;
         pstools::decodePhase3(frames, first, H, kMinShading, out.vp, maskV,
                               first == 0 ? &out.shading : nullptr, true);
+        kernels::correctOnePeriodGamma(out.vp, maskV, H, kernels::PhaseFormula::ThreeStep);
         maskCoordinateJumps(out.vp, H / 8.f, maskV);
         if (out.mask.empty())
             out.mask = maskV;

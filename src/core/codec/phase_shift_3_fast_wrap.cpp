@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/codec/phase_chain.h"
+#include "core/codec/phase_ripple.h"
 #include "core/util/simd_dispatch.h"
 
 namespace sl {
@@ -141,6 +142,8 @@ AxisMaps PhaseShift3FastWrapDecoder::decodeAxis(const cv::Mat* frames, const Cod
             kernels::maskWrapRow(c, range.data(), L, K, n, m);
         }
     });
+    // An uncompensated projector γ bends the ratio's phase (kernels::correctOnePeriodGamma).
+    kernels::correctOnePeriodGamma(out.coord, out.mask, L, kernels::PhaseFormula::SectorRatio);
     return out;
 }
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/codec/phase_chain.h"
+#include "core/codec/phase_ripple.h"
 #include "core/error.h"
 #include "core/util/simd_dispatch.h"
 
@@ -550,25 +551,19 @@ bool markComponent(float* U, uchar* st, int w, int32_t seed, int32_t root, uchar
 }
 // ---- Projector gamma ---------------------------------------------------------------------------
 // A 3-step phase seen through an uncompensated projector response v^γ is bent by a known odd
-// function of the phase, about −a(γ)·sin 3θ (kernels::threeStepThroughGamma; a = 0.29 rad at
+// function of the phase, about −a(γ)·sin 3θ (kernels::phaseThroughGamma; a = 0.29 rad at
 // γ = 2.2, ±21 px of a 456 px period). Spatial unwrapping keeps the bend: a ripple of three
-// cycles per fringe on every smooth surface. The second difference of the unwrapped phase
-// along rows keeps the ripple's sign and drops a surface's slope, so its correlation with
-// sin 3θ is zero for a linear projector and zero again once the phase is corrected for the
-// true γ: that γ is the estimate (no single-group consistency exists to measure it by, as the
-// temporal chains do).
-struct RippleSample {
-    float um, u0, up;  // unwrapped phase (cycles) at x − d, x, x + d
-    float ref;         // at x on the next row: the phase for sin 3θ, with noise independent of u0's
-};
-
+// cycles per fringe on every smooth surface, which kernels::rippleGamma measures (no
+// single-group consistency exists to measure it by, as the temporal chains do).
 constexpr int kRippleStep = 8;  // d, camera pixels
+constexpr int kRippleBlock = 64;  // px, for the estimate's standard error
 
 // Unwrapped pixels of every 16th row and 4th column whose neighbours d to each side are
-// unwrapped too and within half a cycle (no depth edge between them).
-std::vector<RippleSample> rippleSample(const float* U, const uchar* st, int w, int h) {
-    std::vector<RippleSample> s;
-    const int d = kRippleStep;
+// unwrapped too and within half a cycle (no depth edge between them); the reference phase is
+// the pixel's on the next row.
+std::vector<kernels::RippleSample> rippleSample(const float* U, const uchar* st, int w, int h) {
+    std::vector<kernels::RippleSample> s;
+    const int d = kRippleStep, blocksPerRow = w / kRippleBlock + 1;
     for (int y = 8; y < h; y += 16) {
         const long r = static_cast<long>(y) * w;
         for (int x = d; x + d < w; x += 4) {
@@ -576,70 +571,10 @@ std::vector<RippleSample> rippleSample(const float* U, const uchar* st, int w, i
                 continue;
             const float um = U[r + x - d], u0 = U[r + x], up = U[r + x + d], ref = U[r + w + x];
             if (std::fabs(up - um) > 0.5f || std::fabs(ref - u0) > 0.25f) continue;
-            s.push_back({um, u0, up, ref});
+            s.push_back({um, u0, up, ref, (y / kRippleBlock) * blocksPerRow + x / kRippleBlock});
         }
     }
     return s;
-}
-
-// U corrected for the bend of `corr`: the wrapped phase 2π·frac(U) is mapped to the true one.
-void bendCorrect(const kernels::GammaPhaseCorrection& corr, float* u, int n, float* scratch) {
-    for (int i = 0; i < n; ++i) scratch[i] = kernels::kTwoPi * (u[i] - std::floor(u[i]));
-    corr.apply(scratch, n);
-    for (int i = 0; i < n; ++i) {
-        float d = scratch[i] / kernels::kTwoPi - (u[i] - std::floor(u[i]));
-        d -= std::nearbyint(d);
-        u[i] += d;
-    }
-}
-
-// Mean of (u0 − (um + up)/2)·sin(6π·ref) over the sample after correcting it for γ, and its
-// standard error (sin 3θ of the next row's phase: the same θ, but noise that does not enter the
-// second difference, which would bias the product wherever the scene's phases are not uniform).
-double rippleCorrelation(const std::vector<RippleSample>& s, double gamma, double& se) {
-    const size_t n = s.size();
-    std::vector<float> u(4 * n), tmp(4 * n);
-    for (size_t i = 0; i < n; ++i)
-        u[4 * i] = s[i].um, u[4 * i + 1] = s[i].u0, u[4 * i + 2] = s[i].up, u[4 * i + 3] = s[i].ref;
-    const kernels::GammaPhaseCorrection& corr = kernels::GammaPhaseCorrection::shared(gamma);
-    if (corr.active()) bendCorrect(corr, u.data(), static_cast<int>(4 * n), tmp.data());
-    // sin 6πu from a table over frac(3u) (a correlation's sign and zero need no more).
-    constexpr int kSinBins = 1024;
-    static const std::vector<float> sinTable = [] {
-        std::vector<float> t(kSinBins);
-        for (int b = 0; b < kSinBins; ++b) t[b] = static_cast<float>(std::sin(2 * CV_PI * (b + 0.5) / kSinBins));
-        return t;
-    }();
-    double sum = 0, sq = 0;
-    for (size_t i = 0; i < n; ++i) {
-        const double r = u[4 * i + 1] - 0.5 * (u[4 * i] + u[4 * i + 2]);
-        const float t = 3.0f * u[4 * i + 3];
-        const int b = std::min(kSinBins - 1, static_cast<int>((t - std::floor(t)) * kSinBins));
-        const double q = r * sinTable[b];
-        sum += q, sq += q * q;
-    }
-    const double m = sum / n;
-    se = std::sqrt(std::max(0.0, sq / n - m * m) / n);
-    return m;
-}
-
-// The γ (1 to 3) at which the ripple correlation crosses zero; 1 unless the linear projector's
-// correlation is five standard errors from zero (and the crossing exists).
-double rippleGamma(const std::vector<RippleSample>& s) {
-    if (s.size() < 1000) return 1.0;
-    double se = 0;
-    const double c1 = rippleCorrelation(s, 1.0, se);
-    if (std::fabs(c1) < 5 * se) return 1.0;
-    double g0 = 1.0, c0 = c1;
-    for (int t = 11; t <= 30; ++t) {
-        const double g = t / 10.0, c = rippleCorrelation(s, g, se);
-        if ((c > 0) != (c1 > 0)) {
-            const double cross = g0 + (g - g0) * c0 / (c0 - c);  // linear between the tenths
-            return std::round(cross * 100) / 100;
-        }
-        g0 = g, c0 = c;
-    }
-    return 1.0;
 }
 
 // mask &= shading ≥ 0.6 · max(shading of the 4-neighbours), on the inner pixels of a row (see
@@ -950,14 +885,14 @@ AxisMaps PhaseShift3UnwrapDecoder::decodeAxis(const cv::Mat* frames, const Codec
     }
     // An uncompensated projector γ: the unwrapped phase is corrected for its bend.
     {
-        const kernels::GammaPhaseCorrection& corr =
-            kernels::GammaPhaseCorrection::shared(rippleGamma(rippleSample(U, st, w, h)));
+        const kernels::GammaPhaseCorrection& corr = kernels::GammaPhaseCorrection::shared(
+            kernels::rippleGamma(rippleSample(U, st, w, h), kernels::PhaseFormula::ThreeStep));
         if (corr.active()) {
             std::vector<float> row(w), tmp(w);
             for (int y = 1; y < h - 1; ++y) {
                 float* u = U + static_cast<long>(y) * w;
                 std::copy(u, u + w, row.begin());
-                bendCorrect(corr, row.data(), w, tmp.data());
+                kernels::bendCorrect(corr, row.data(), w, tmp.data());
                 const uchar* sr = st + static_cast<long>(y) * w;
                 for (int x = 0; x < w; ++x)
                     if (sr[x] == kDone) u[x] = row[x];
