@@ -24,7 +24,9 @@ struct RippleShape {
         }
         const double peak = peakAt(f, 2.2);
         for (int i = 0; i < kBins; ++i) t[i] = static_cast<float>(peak > 0 ? b2[i] / peak : 0.0);
+        peak3 = peakAt(f, 3.0);
     }
+    double peak3 = 0;  // max |b''(θ)| of the bend at γ = 3, the strongest the estimate considers
     static const RippleShape& of(PhaseFormula f) {
         return sharedByKey<RippleShape>(static_cast<int>(f), [&] { return RippleShape(f); });
     }
@@ -51,50 +53,58 @@ struct RippleShape {
 // PhaseShift3Unwrap's median error was 2.5 px with that weight and is 1.3 px without.
 double rippleCorrelation(const std::vector<RippleSample>& s, PhaseFormula f, double gamma, double& se) {
     const size_t n = s.size();
-    std::vector<float> u(4 * n), tmp(4 * n);
     int blocks = 0;
     double refMean = 0;
-    for (size_t i = 0; i < n; ++i) {
-        u[4 * i] = s[i].um, u[4 * i + 1] = s[i].u0, u[4 * i + 2] = s[i].up, u[4 * i + 3] = s[i].ref;
-        blocks = std::max(blocks, s[i].block + 1);
-        refMean += s[i].ref;
+    for (const RippleSample& x : s) {
+        blocks = std::max(blocks, x.block + 1);
+        refMean += x.ref;
     }
     refMean /= n;
+    // The phases corrected for γ (none to correct at γ = 1).
     const GammaPhaseCorrection& corr = GammaPhaseCorrection::shared(gamma, f);
-    if (corr.active()) bendCorrect(corr, u.data(), static_cast<int>(4 * n), tmp.data());
+    std::vector<float> u;
+    if (corr.active()) {
+        u.resize(4 * n);
+        std::vector<float> tmp(4 * n);
+        for (size_t i = 0; i < n; ++i)
+            u[4 * i] = s[i].um, u[4 * i + 1] = s[i].u0, u[4 * i + 2] = s[i].up, u[4 * i + 3] = s[i].ref;
+        bendCorrect(corr, u.data(), static_cast<int>(4 * n), tmp.data());
+    }
     const RippleShape& shape = RippleShape::of(f);
-    // Columns: 1, t, t² (t: the phase about its mean), p; then r.
-    std::vector<double> r(n), p(n), t(n);
+    // Per sample: r, p and t (the phase about its mean), and the normal equations of the
+    // nuisance part (1, t, t²), solved once for p and once for r.
+    struct Row {
+        float r, p, t;
+    };
+    std::vector<Row> rows(n);
+    double m[5] = {0, 0, 0, 0, 0}, mp[3] = {0, 0, 0}, mr[3] = {0, 0, 0};  // Σtᵏ, Σp·tᵏ, Σr·tᵏ
     for (size_t i = 0; i < n; ++i) {
-        r[i] = u[4 * i + 1] - 0.5 * (u[4 * i] + u[4 * i + 2]);
-        const float ref = u[4 * i + 3];
+        const float um = u.empty() ? s[i].um : u[4 * i], u0 = u.empty() ? s[i].u0 : u[4 * i + 1];
+        const float up = u.empty() ? s[i].up : u[4 * i + 2], ref = u.empty() ? s[i].ref : u[4 * i + 3];
         const int b = std::min(RippleShape::kBins - 1, static_cast<int>((ref - std::floor(ref)) * RippleShape::kBins));
-        p[i] = shape.t[b];
-        t[i] = ref - refMean;
+        Row& q = rows[i];
+        q.r = u0 - 0.5f * (um + up);
+        q.p = shape.t[b];
+        q.t = static_cast<float>(ref - refMean);
+        const double t1 = q.t, t2 = t1 * t1;
+        m[0] += 1, m[1] += t1, m[2] += t2, m[3] += t2 * t1, m[4] += t2 * t2;
+        mp[0] += q.p, mp[1] += q.p * t1, mp[2] += q.p * t2;
+        mr[0] += q.r, mr[1] += q.r * t1, mr[2] += q.r * t2;
     }
-    // Normal equations of the nuisance part (1, t, t²), solved once for p and once for r.
-    cv::Matx33d A = cv::Matx33d::zeros();
-    cv::Vec3d bp(0, 0, 0), br(0, 0, 0);
-    for (size_t i = 0; i < n; ++i) {
-        const cv::Vec3d x(1.0, t[i], t[i] * t[i]);
-        A += x * x.t();
-        bp += x * p[i];
-        br += x * r[i];
-    }
+    const cv::Matx33d A(m[0], m[1], m[2], m[1], m[2], m[3], m[2], m[3], m[4]);
+    const cv::Vec3d bp(mp[0], mp[1], mp[2]), br(mr[0], mr[1], mr[2]);
     cv::Vec3d cp, cr;
     if (!cv::solve(A, bp, cp, cv::DECOMP_SVD) || !cv::solve(A, br, cr, cv::DECOMP_SVD)) {
         se = 1.0;
         return 0.0;
     }
-    for (size_t i = 0; i < n; ++i) {
-        const cv::Vec3d x(1.0, t[i], t[i] * t[i]);
-        p[i] -= x.dot(cp);
-        r[i] -= x.dot(cr);
-    }
     double pp = 0, pr = 0;
-    for (size_t i = 0; i < n; ++i) {
-        pp += p[i] * p[i];
-        pr += p[i] * r[i];
+    for (Row& q : rows) {
+        const double t1 = q.t, t2 = t1 * t1;
+        q.p = static_cast<float>(q.p - (cp[0] + cp[1] * t1 + cp[2] * t2));
+        q.r = static_cast<float>(q.r - (cr[0] + cr[1] * t1 + cr[2] * t2));
+        pp += double(q.p) * q.p;
+        pr += double(q.p) * q.r;
     }
     if (!(pp > 0)) {
         se = 1.0;
@@ -102,7 +112,7 @@ double rippleCorrelation(const std::vector<RippleSample>& s, PhaseFormula f, dou
     }
     const double k = pr / pp;
     std::vector<double> blockSum(blocks, 0.0);
-    for (size_t i = 0; i < n; ++i) blockSum[s[i].block] += p[i] * (r[i] - k * p[i]);
+    for (size_t i = 0; i < n; ++i) blockSum[s[i].block] += double(rows[i].p) * (rows[i].r - k * rows[i].p);
     double var = 0;
     for (double v : blockSum) var += v * v;
     se = std::sqrt(var) / pp;
@@ -130,29 +140,29 @@ namespace {
 // step to the neighbour across, |ref − u0|, is over 4 times its median), are left out too:
 // with a scene's edges and shadows among them, they biased the estimate of a linear projector
 // seven standard errors away from zero on the skull capture's geometry.
-std::vector<RippleSample> smoothSamples(const std::vector<RippleSample>& s, PhaseFormula f) {
+void keepSmoothSamples(std::vector<RippleSample>& s, PhaseFormula f) {
     // r ≈ −½·b''·Δ² in cycles, with Δ = (up − um)/2 the step over d and b'' in cycles per
     // cycle² (2π times its value in radians): |r| ≤ (π/4)·max|b''(θ)|·(up − um)².
-    const double c = CV_PI / 4 * RippleShape::peakAt(f, 3.0);
-    auto median = [](std::vector<float> v) {
+    const double c = CV_PI / 4 * RippleShape::of(f).peak3;
+    auto median = [](std::vector<float>& v) {
         std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
         return static_cast<double>(v[v.size() / 2]);
     };
-    std::vector<float> dev(s.size()), across(s.size()), span(s.size());
-    for (size_t i = 0; i < s.size(); ++i) {
-        dev[i] = std::fabs(s[i].u0 - 0.5f * (s[i].um + s[i].up));
-        across[i] = std::fabs(s[i].ref - s[i].u0);
-        span[i] = std::fabs(s[i].up - s[i].um);
+    // The medians from every 8th sample.
+    std::vector<float> dev, across, span;
+    for (size_t i = 0; i < s.size(); i += 8) {
+        dev.push_back(std::fabs(s[i].u0 - 0.5f * (s[i].um + s[i].up)));
+        across.push_back(std::fabs(s[i].ref - s[i].u0));
+        span.push_back(std::fabs(s[i].up - s[i].um));
     }
     const double noise = 5 * 1.4826 * median(dev), step = 4 * median(across), wide = 2.5 * median(span);
-    std::vector<RippleSample> kept;
-    kept.reserve(s.size());
-    for (const RippleSample& x : s) {
-        const double r = x.u0 - 0.5 * (x.um + x.up), du = x.up - x.um;
-        if (std::fabs(r) <= c * du * du + noise && std::fabs(x.ref - x.u0) <= step && std::fabs(du) <= wide)
-            kept.push_back(x);
-    }
-    return kept;
+    s.erase(std::remove_if(s.begin(), s.end(),
+                           [&](const RippleSample& x) {
+                               const double r = x.u0 - 0.5 * (x.um + x.up), du = x.up - x.um;
+                               return !(std::fabs(r) <= c * du * du + noise && std::fabs(x.ref - x.u0) <= step &&
+                                        std::fabs(du) <= wide);
+                           }),
+            s.end());
 }
 
 }  // namespace
@@ -162,9 +172,9 @@ std::vector<RippleSample> smoothSamples(const std::vector<RippleSample>& s, Phas
 // though their cue and fine phases agree to 0.5 px in every harmonic a bend would have.
 constexpr double kMinGamma = 1.3;
 
-double rippleGamma(const std::vector<RippleSample>& all, PhaseFormula f) {
-    if (all.size() < 1000) return 1.0;
-    const std::vector<RippleSample> s = smoothSamples(all, f);
+double rippleGamma(std::vector<RippleSample> s, PhaseFormula f) {
+    if (s.size() < 1000) return 1.0;
+    keepSmoothSamples(s, f);
     if (s.size() < 1000) return 1.0;
     double se = 0;
     const double c1 = rippleCorrelation(s, f, 1.0, se);
@@ -186,18 +196,20 @@ namespace {
 constexpr int kOnePeriodStep = 32;  // d, camera pixels
 constexpr int kBlockSize = 128;     // px, for the standard error
 
-// Samples along x (alongX) or y of every 16th line and 4th pixel: the coordinate in cycles at
-// ±d and at the pixel, the neighbour across the line as reference; visited in row order for
-// either axis. `spread`: the mean |u(+d) − u(−d)|, which says along which axis the phase runs.
+// Samples along x (alongX) or y of every `lineStep`th line and 8th pixel: the coordinate in
+// cycles at ±d and at the pixel, the neighbour across the line as reference; visited in row
+// order for either axis. `spread`: the mean |u(+d) − u(−d)|, which says along which axis the
+// phase runs.
 std::vector<RippleSample> onePeriodSample(const cv::Mat& coord, const cv::Mat& mask, double length, bool alongX,
-                                          double& spread) {
+                                          int lineStep, double& spread) {
     std::vector<RippleSample> s;
     const int w = coord.cols, h = coord.rows, d = kOnePeriodStep;
     const int blocksPerRow = w / kBlockSize + 1;
+    s.reserve(static_cast<size_t>(w) * h / (8 * lineStep) + 1);
     // Offsets of the neighbours at ±d and of the reference, in pixels of the row-major maps.
     const long along = alongX ? 1 : w, across = alongX ? w : 1;
-    const int x0 = alongX ? d : 8, xStep = alongX ? 4 : 16, x1 = alongX ? w - d : w - 1;
-    const int y0 = alongX ? 8 : d, yStep = alongX ? 16 : 4, y1 = alongX ? h - 1 : h - d;
+    const int x0 = alongX ? d : lineStep / 2, xStep = alongX ? 8 : lineStep, x1 = alongX ? w - d : w - 1;
+    const int y0 = alongX ? lineStep / 2 : d, yStep = alongX ? lineStep : 8, y1 = alongX ? h - 1 : h - d;
     const float inv = static_cast<float>(1.0 / length);
     const float* c = coord.ptr<float>();
     const uchar* m = mask.ptr<uchar>();
@@ -221,10 +233,14 @@ std::vector<RippleSample> onePeriodSample(const cv::Mat& coord, const cv::Mat& m
 
 double correctOnePeriodGamma(cv::Mat& coord, const cv::Mat& mask, double length, PhaseFormula formula) {
     CV_Assert(coord.type() == CV_32F && mask.type() == CV_8U && coord.size() == mask.size());
-    double spreadX = 0, spreadY = 0;
-    std::vector<RippleSample> sx = onePeriodSample(coord, mask, length, true, spreadX);
-    std::vector<RippleSample> sy = onePeriodSample(coord, mask, length, false, spreadY);
-    const double gamma = rippleGamma(spreadX >= spreadY ? sx : sy, formula);
+    // The axis along which the phase runs, from a sparse look at both, then the sample along it.
+    double spreadX = 0, spreadY = 0, spread = 0;
+    onePeriodSample(coord, mask, length, true, 64, spreadX);
+    onePeriodSample(coord, mask, length, false, 64, spreadY);
+    // About 9000 candidates whatever the camera's size (every 31st line at 1688 x 1352).
+    const int lineStep = std::max(4, std::min(64, static_cast<int>(coord.total() / (8 * 9000))));
+    const double gamma =
+        rippleGamma(onePeriodSample(coord, mask, length, spreadX >= spreadY, lineStep, spread), formula);
     const GammaPhaseCorrection& corr = GammaPhaseCorrection::shared(gamma, formula);
     if (!corr.active()) return 1.0;
     const int w = coord.cols;

@@ -39,14 +39,14 @@ struct RippleSample {
 
 // The crossing (hundredths; 1 when not clearly away from a linear projector), for phases
 // measured by `formula`. Fewer than 1000 samples give 1.
-double rippleGamma(const std::vector<RippleSample>& samples, PhaseFormula formula);
+double rippleGamma(std::vector<RippleSample> samples, PhaseFormula formula);
 
 // u (cycles, unwrapped: the integer part is kept) corrected for the bend of `corr` in place.
 // scratch: n floats.
 void bendCorrect(const GammaPhaseCorrection& corr, float* u, int n, float* scratch);
 
 // For a one-period decoder: measures γ on its coordinate map (CV_32F, in [0, length) where
-// `mask` is set) and corrects the valid pixels in place. Samples every 16th row and 4th column
+// `mask` is set) and corrects the valid pixels in place. Samples every 8th pixel of about 9000 / (w / 8) lines (every 31st at 1688 × 1352)
 // along the image axis in which the coordinate changes most, d = 32 px; pixels whose
 // neighbours at ±d are a quarter period or more apart (a depth edge, the phase's wrap) are left
 // out. Returns the γ found (1: nothing changed).

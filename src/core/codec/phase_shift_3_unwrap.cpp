@@ -558,7 +558,7 @@ bool markComponent(float* U, uchar* st, int w, int32_t seed, int32_t root, uchar
 constexpr int kRippleStep = 8;  // d, camera pixels
 constexpr int kRippleBlock = 64;  // px, for the estimate's standard error
 
-// Unwrapped pixels of every 16th row and 4th column whose neighbours d to each side are
+// Unwrapped pixels of every 16th row and 8th column whose neighbours d to each side are
 // unwrapped too and within half a cycle (no depth edge between them); the reference phase is
 // the pixel's on the next row.
 std::vector<kernels::RippleSample> rippleSample(const float* U, const uchar* st, int w, int h) {
@@ -566,7 +566,7 @@ std::vector<kernels::RippleSample> rippleSample(const float* U, const uchar* st,
     const int d = kRippleStep, blocksPerRow = w / kRippleBlock + 1;
     for (int y = 8; y < h; y += 16) {
         const long r = static_cast<long>(y) * w;
-        for (int x = d; x + d < w; x += 4) {
+        for (int x = d; x + d < w; x += 8) {
             if (st[r + x] != kDone || st[r + x - d] != kDone || st[r + x + d] != kDone || st[r + w + x] != kDone)
                 continue;
             const float um = U[r + x - d], u0 = U[r + x], up = U[r + x + d], ref = U[r + w + x];
