@@ -9,37 +9,38 @@ namespace sl::kernels {
 
 namespace {
 
+// b''(θ) (radians) of a formula's bend at γ, at the centres of `bins` equal steps of the cycle.
+std::vector<double> bendCurvature(PhaseFormula f, double gamma, int bins) {
+    const double h = 2 * CV_PI / bins;
+    auto bend = [&](double th) { return std::remainder(phaseThroughGamma(f, th, gamma) - th, 2 * CV_PI); };
+    std::vector<double> b2(bins);
+    for (int i = 0; i < bins; ++i) {
+        const double th = (i + 0.5) * h;
+        b2[i] = (bend(th + h) - 2 * bend(th) + bend(th - h)) / (h * h);
+    }
+    return b2;
+}
+
+double peakOf(const std::vector<double>& v) {
+    double peak = 0;
+    for (double x : v) peak = std::max(peak, std::abs(x));
+    return peak;
+}
+
 // The ripple's shape b''(θ) of a formula, at γ = 2.2 and scaled to a peak of 1, over one cycle
 // (its sign and zero are all the correlation needs; the shape changes little with γ).
 struct RippleShape {
     static constexpr int kBins = 1024;
     std::vector<float> t;
-    explicit RippleShape(PhaseFormula f) : t(kBins) {
-        const double h = 2 * CV_PI / kBins;
-        auto bend = [&](double th) { return std::remainder(phaseThroughGamma(f, th, 2.2) - th, 2 * CV_PI); };
-        std::vector<double> b2(kBins);
-        for (int i = 0; i < kBins; ++i) {
-            const double th = (i + 0.5) * h;
-            b2[i] = (bend(th + h) - 2 * bend(th) + bend(th - h)) / (h * h);
-        }
-        const double peak = peakAt(f, 2.2);
-        for (int i = 0; i < kBins; ++i) t[i] = static_cast<float>(peak > 0 ? b2[i] / peak : 0.0);
-        peak3 = peakAt(f, 3.0);
-    }
     double peak3 = 0;  // max |b''(θ)| of the bend at γ = 3, the strongest the estimate considers
+    explicit RippleShape(PhaseFormula f) : t(kBins) {
+        const std::vector<double> b2 = bendCurvature(f, 2.2, kBins);
+        const double peak = peakOf(b2);
+        for (int i = 0; i < kBins; ++i) t[i] = static_cast<float>(peak > 0 ? b2[i] / peak : 0.0);
+        peak3 = peakOf(bendCurvature(f, 3.0, kBins));
+    }
     static const RippleShape& of(PhaseFormula f) {
         return sharedByKey<RippleShape>(static_cast<int>(f), [&] { return RippleShape(f); });
-    }
-    // max |b''(θ)| (radians) of the bend at γ.
-    static double peakAt(PhaseFormula f, double gamma) {
-        const double h = 2 * CV_PI / kBins;
-        auto bend = [&](double th) { return std::remainder(phaseThroughGamma(f, th, gamma) - th, 2 * CV_PI); };
-        double peak = 0;
-        for (int i = 0; i < kBins; ++i) {
-            const double th = (i + 0.5) * h;
-            peak = std::max(peak, std::abs((bend(th + h) - 2 * bend(th) + bend(th - h)) / (h * h)));
-        }
-        return peak;
     }
 };
 
@@ -200,12 +201,13 @@ constexpr int kBlockSize = 128;     // px, for the standard error
 // cycles at ±d and at the pixel, the neighbour across the line as reference; visited in row
 // order for either axis. `spread`: the mean |u(+d) − u(−d)|, which says along which axis the
 // phase runs.
-std::vector<RippleSample> onePeriodSample(const cv::Mat& coord, const cv::Mat& mask, double length, bool alongX,
-                                          int lineStep, double& spread) {
-    std::vector<RippleSample> s;
+// Without `out`, only counts them.
+size_t onePeriodSample(const cv::Mat& coord, const cv::Mat& mask, double length, bool alongX, int lineStep,
+                       double& spread, std::vector<RippleSample>* out) {
     const int w = coord.cols, h = coord.rows, d = kOnePeriodStep;
     const int blocksPerRow = w / kBlockSize + 1;
-    s.reserve(static_cast<size_t>(w) * h / (8 * lineStep) + 1);
+    if (out) out->reserve(static_cast<size_t>(w) * h / (8 * lineStep) + 1);
+    size_t count = 0;
     // Offsets of the neighbours at ±d and of the reference, in pixels of the row-major maps.
     const long along = alongX ? 1 : w, across = alongX ? w : 1;
     const int x0 = alongX ? d : lineStep / 2, xStep = alongX ? 8 : lineStep, x1 = alongX ? w - d : w - 1;
@@ -223,24 +225,29 @@ std::vector<RippleSample> onePeriodSample(const cv::Mat& coord, const cv::Mat& m
                                  (y / kBlockSize) * blocksPerRow + x / kBlockSize};
             if (std::fabs(r.up - r.um) >= 0.25f || std::fabs(r.ref - r.u0) >= 0.05f) continue;
             sum += std::fabs(r.up - r.um);
-            s.push_back(r);
+            ++count;
+            if (out) out->push_back(r);
         }
-    spread = s.empty() ? 0.0 : sum / s.size();
-    return s;
+    spread = count ? sum / count : 0.0;
+    return count;
 }
 
 }  // namespace
 
 double correctOnePeriodGamma(cv::Mat& coord, const cv::Mat& mask, double length, PhaseFormula formula) {
     CV_Assert(coord.type() == CV_32F && mask.type() == CV_8U && coord.size() == mask.size());
-    // The axis along which the phase runs, from a sparse look at both, then the sample along it.
+    // The axis along which the phase runs, from a sparse look at both (every 64th line), then the
+    // sample along it, with lines as dense as it takes for about 9000 samples (every 4th line at
+    // most: a small object in view) and no denser.
     double spreadX = 0, spreadY = 0, spread = 0;
-    onePeriodSample(coord, mask, length, true, 64, spreadX);
-    onePeriodSample(coord, mask, length, false, 64, spreadY);
-    // About 9000 candidates whatever the camera's size (every 31st line at 1688 x 1352).
-    const int lineStep = std::max(4, std::min(64, static_cast<int>(coord.total() / (8 * 9000))));
-    const double gamma =
-        rippleGamma(onePeriodSample(coord, mask, length, spreadX >= spreadY, lineStep, spread), formula);
+    const size_t nx = onePeriodSample(coord, mask, length, true, 64, spreadX, nullptr);
+    const size_t ny = onePeriodSample(coord, mask, length, false, 64, spreadY, nullptr);
+    const bool alongX = spreadX >= spreadY;
+    const size_t sparse = alongX ? nx : ny;
+    const int lineStep = std::max(4, std::min(64, static_cast<int>(64 * sparse / 9000)));
+    std::vector<RippleSample> samples;
+    onePeriodSample(coord, mask, length, alongX, lineStep, spread, &samples);
+    const double gamma = rippleGamma(std::move(samples), formula);
     const GammaPhaseCorrection& corr = GammaPhaseCorrection::shared(gamma, formula);
     if (!corr.active()) return 1.0;
     const int w = coord.cols;

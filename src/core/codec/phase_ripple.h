@@ -46,7 +46,7 @@ double rippleGamma(std::vector<RippleSample> samples, PhaseFormula formula);
 void bendCorrect(const GammaPhaseCorrection& corr, float* u, int n, float* scratch);
 
 // For a one-period decoder: measures γ on its coordinate map (CV_32F, in [0, length) where
-// `mask` is set) and corrects the valid pixels in place. Samples every 8th pixel of about 9000 / (w / 8) lines (every 31st at 1688 × 1352)
+// `mask` is set) and corrects the valid pixels in place. Samples every 8th pixel of lines dense enough for about 9000 samples (every 4th to 64th line)
 // along the image axis in which the coordinate changes most, d = 32 px; pixels whose
 // neighbours at ±d are a quarter period or more apart (a depth edge, the phase's wrap) are left
 // out. Returns the γ found (1: nothing changed).
