@@ -6,10 +6,11 @@
 // function of the phase for its formula (kernels::phaseThroughGamma); a smooth surface then
 // carries a ripple of a few cycles per fringe. Along the direction in which the phase runs, the
 // second difference over d pixels, u(x) − ½(u(x − d) + u(x + d)), keeps the ripple (about
-// −½·b''(θ)·Δθ²) and drops the surface's slope. Its mean product with the ripple's own shape
-// b''(θ) is zero for a linear projector (a surface's curvature is not tied to the projector's
-// phase), negative through γ > 1, and zero again once the phase is corrected for the true γ:
-// that crossing is the estimate. The shape is read at a neighbouring pixel's phase, whose noise
+// −½·b''(θ)·Δθ²) and drops the surface's slope. Its least-squares coefficient on the ripple's
+// own shape b''(θ) is zero for a linear projector (a surface's curvature is not tied to the
+// projector's phase), nonzero through γ > 1 (negative; for four steps, whose bend changes sign
+// at γ = 2, positive below it), and zero again once the phase is corrected for the true γ: that
+// crossing is the estimate. The shape is read at a neighbouring pixel's phase, whose noise
 // does not enter the difference (with the pixel's own phase the product is biased wherever a
 // scene's phases are not uniform), and a quadratic in the phase is removed from both first.
 //
@@ -46,10 +47,11 @@ double rippleGamma(std::vector<RippleSample> samples, PhaseFormula formula);
 void bendCorrect(const GammaPhaseCorrection& corr, float* u, int n, float* scratch);
 
 // For a one-period decoder: measures γ on its coordinate map (CV_32F, in [0, length) where
-// `mask` is set) and corrects the valid pixels in place. Samples every 8th pixel of lines dense enough for about 9000 samples (every 4th to 64th line)
-// along the image axis in which the coordinate changes most, d = 32 px; pixels whose
-// neighbours at ±d are a quarter period or more apart (a depth edge, the phase's wrap) are left
-// out. Returns the γ found (1: nothing changed).
+// `mask` is set) and corrects the valid pixels in place. Samples every 8th pixel of lines dense
+// enough for about 9000 samples (every 4th to 64th line) along the image axis in which the
+// coordinate changes most, d = 32 px; pixels whose neighbours at ±d are a quarter period or
+// more apart (a depth edge, the phase's wrap) are left out. Returns the γ found (1: nothing
+// changed).
 double correctOnePeriodGamma(cv::Mat& coord, const cv::Mat& mask, double length, PhaseFormula formula);
 
 }  // namespace sl::kernels
