@@ -106,9 +106,10 @@ double rmsError(const OnePeriodView& v) {
 // vanishes at γ = 2, where the response is a quadratic that four samples resolve), so at 1.6
 // the estimate may land on the γ below with the same bend; its map is as good. With a convex
 // object in front, whose curvature (all of one sign) covers a part of the phase only, the
-// estimate is biased low (1.43 for 1.6, 1.96 for 2.2, 2.48 for 2.8 with the 3-step formula), but
-// the error still drops at least threefold (to 5–8 px); the 4-step bend, under 2 px there below
-// γ = 2.8, may be left as it is. For a linear projector it finds 1 and
+// estimate is biased low (1.55 for 1.6, 2.11 for 2.2, 2.61 for 2.8 with the 3-step formula;
+// 1.43, 1.96 and 2.48 before the fit weighed blocks by their residual variance), but the error
+// still drops at least fivefold (to 1.9–7.2 px) or to within 25 % of the true γ's map; the
+// 4-step bend, under 2 px there, may be left as it is. For a linear projector it finds 1 and
 // leaves the map as it was, plane or object.
 TEST(PhaseRipple, OnePeriodMapsGetTheirGammaMeasuredAndUndone) {
     for (PhaseFormula f : kFormulas)
@@ -141,7 +142,7 @@ TEST(PhaseRipple, OnePeriodMapsGetTheirGammaMeasuredAndUndone) {
                     }
                     EXPECT_LE(rms, 1.1 * best + 0.05) << what << ", gamma " << gamma;
                 } else if (bent > 2.0) {
-                    EXPECT_LE(rms, std::max(bent / 3, 1.1 * best + 0.05)) << what << ", gamma " << gamma;
+                    EXPECT_LE(rms, std::max(bent / 5, 1.25 * best + 0.05)) << what << ", gamma " << gamma;
                 } else {
                     EXPECT_LE(rms, bent + 1e-6) << what << ", gamma " << gamma;  // a small bend may be left
                 }

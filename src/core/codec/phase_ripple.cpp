@@ -48,7 +48,8 @@ struct RippleShape {
 // r = u0 − ½(um + up) on the shape p = shape(ref), after removing from both a quadratic in the
 // phase (a surface's curvature changes smoothly over it: a convex object's second differences
 // share one sign, and where its phases cover only part of the shape's cycle the plain product
-// would not average to zero). se: its standard error over the samples' blocks. The ripple also
+// would not average to zero), by weighted least squares over the samples' blocks (below). se:
+// its standard error over those blocks. The ripple also
 // grows with the phase step (up − um)², but weighting by it trusts the steepest samples, the
 // flanks of objects next to their edges, most: through the skull capture's geometry at γ = 2.2
 // PhaseShift3Unwrap's median error was 2.5 px with that weight and is 1.3 px without.
@@ -111,12 +112,40 @@ double rippleCorrelation(const std::vector<RippleSample>& s, PhaseFormula f, dou
         se = 1.0;
         return 0.0;
     }
-    const double k = pr / pp;
+    // Weighted by block: each block's samples count by the inverse of their residual variance
+    // about the ordinary fit (floored at a quarter of the median block's), so that the blocks
+    // whose second differences vary most (an object's changing curvature, its edges, dim and
+    // noisy pixels) count least and the smooth surfaces most.
+    const double k0 = pr / pp;
+    std::vector<double> blockVar(blocks, 0.0), w(blocks, 0.0);
+    std::vector<int> blockCount(blocks, 0);
+    for (size_t i = 0; i < n; ++i) {
+        const double e = rows[i].r - k0 * rows[i].p;
+        blockVar[s[i].block] += e * e;
+        ++blockCount[s[i].block];
+    }
+    std::vector<double> used;
+    for (int b = 0; b < blocks; ++b)
+        if (blockCount[b]) used.push_back(blockVar[b] /= blockCount[b]);
+    std::nth_element(used.begin(), used.begin() + used.size() / 2, used.end());
+    const double floorVar = 0.25 * used[used.size() / 2];
+    for (int b = 0; b < blocks; ++b) w[b] = 1.0 / (blockVar[b] + floorVar);
+    double wpp = 0, wpr = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const double wi = w[s[i].block];
+        wpp += wi * rows[i].p * rows[i].p;
+        wpr += wi * rows[i].p * rows[i].r;
+    }
+    if (!(wpp > 0 && floorVar > 0)) {
+        se = 1.0;
+        return 0.0;
+    }
+    const double k = wpr / wpp;
     std::vector<double> blockSum(blocks, 0.0);
-    for (size_t i = 0; i < n; ++i) blockSum[s[i].block] += double(rows[i].p) * (rows[i].r - k * rows[i].p);
+    for (size_t i = 0; i < n; ++i) blockSum[s[i].block] += w[s[i].block] * rows[i].p * (rows[i].r - k * rows[i].p);
     double var = 0;
     for (double v : blockSum) var += v * v;
-    se = std::sqrt(var) / pp;
+    se = std::sqrt(var) / wpp;
     return k;
 }
 
@@ -236,15 +265,15 @@ size_t onePeriodSample(const cv::Mat& coord, const cv::Mat& mask, double length,
 
 double correctOnePeriodGamma(cv::Mat& coord, const cv::Mat& mask, double length, PhaseFormula formula) {
     CV_Assert(coord.type() == CV_32F && mask.type() == CV_8U && coord.size() == mask.size());
-    // The axis along which the phase runs, from a sparse look at both (every 64th line), then the
+    // The axis along which the phase runs, from a sparse look at both (every 128th line), then the
     // sample along it, with lines as dense as it takes for about 9000 samples (every 4th line at
     // most: a small object in view) and no denser.
     double spreadX = 0, spreadY = 0, spread = 0;
-    const size_t nx = onePeriodSample(coord, mask, length, true, 64, spreadX, nullptr);
-    const size_t ny = onePeriodSample(coord, mask, length, false, 64, spreadY, nullptr);
+    const size_t nx = onePeriodSample(coord, mask, length, true, 128, spreadX, nullptr);
+    const size_t ny = onePeriodSample(coord, mask, length, false, 128, spreadY, nullptr);
     const bool alongX = spreadX >= spreadY;
     const size_t sparse = alongX ? nx : ny;
-    const int lineStep = std::max(4, std::min(64, static_cast<int>(64 * sparse / 9000)));
+    const int lineStep = std::max(4, std::min(64, static_cast<int>(128 * sparse / 9000)));
     std::vector<RippleSample> samples;
     onePeriodSample(coord, mask, length, alongX, lineStep, spread, &samples);
     const double gamma = rippleGamma(std::move(samples), formula);

@@ -19,8 +19,9 @@
 // (neighbouring samples share the surface's curvature, so they are not independent), and the
 // crossing lies in [1.3, 3]: a scene's own curvature and texture can mimic a weak ripple
 // (γ = 1.07–1.13 on the real calibration boards), so a milder response is left uncorrected.
-// Samples over depth edges, and the dimmest, noisiest ones, are left out first. The estimate
-// is biased low where one convex object fills much of the view (1.96 for 2.2 in
+// Samples over depth edges, and the dimmest, noisiest ones, are left out first, and the fit
+// weighs each block of samples by the inverse of its residual variance. The estimate is biased
+// low where one convex object fills much of the view (2.11 for 2.2 in
 // PhaseRipple.OnePeriodMaps…), but still removes most of the bend.
 #pragma once
 
