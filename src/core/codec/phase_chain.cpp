@@ -13,8 +13,6 @@ cv::Mat phaseGroupPattern(int step, int steps, double period, int length) {
 
 namespace {
 
-// Whether a group is a 3-step group of the shifts 0, 2π/3, 4π/3 (either sense), whose phase a
-// projector γ bends by kernels::GammaPhaseCorrection's function.
 // Whether w is the uniform n-step group from phase 0 (either sense).
 bool isUniform(const kernels::StepWeights& w, int n) {
     if (w.size() != n) return false;
@@ -27,6 +25,8 @@ bool isUniform(const kernels::StepWeights& w, int n) {
     }
     return false;
 }
+// Whether a group is a 3-step group of the shifts 0, 2π/3, 4π/3 (either sense), whose phase a
+// projector γ bends by kernels::GammaPhaseCorrection's function.
 bool isThreeStep(const kernels::StepWeights& w) { return isUniform(w, 3); }
 
 // The γ sample of row y: every group's phase at every step-th pixel that is unclipped and whose
@@ -166,10 +166,9 @@ AxisMaps decodePhaseChain(const cv::Mat* frames, const std::vector<PhaseGroup>& 
     // A one-period group has no second phase to check it against: the ripple of its bend on
     // the scene's surfaces measures γ instead (kernels::correctOnePeriodGamma).
     const bool onePeriod = G == 1 && std::abs(groups[0].period - axis.length) < 1e-6 * axis.length;
-    if (opt.correctGamma && onePeriod && (isThreeStep(groups[0].weights) || isUniform(groups[0].weights, 4)))
+    if (opt.correctGamma && onePeriod && (bent[0] || isUniform(groups[0].weights, 4)))
         kernels::correctOnePeriodGamma(out.coord, out.mask, axis.length,
-                                       isThreeStep(groups[0].weights) ? kernels::PhaseFormula::ThreeStep
-                                                                      : kernels::PhaseFormula::FourStep);
+                                       bent[0] ? kernels::PhaseFormula::ThreeStep : kernels::PhaseFormula::FourStep);
     if (!measure) return out;
     kernels::ChainSample sample(G);  // in row order, whatever the threads' schedule
     for (const kernels::ChainSample& slot : sampled)
