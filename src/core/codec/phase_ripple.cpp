@@ -49,10 +49,10 @@ struct RippleShape {
 // phase (a surface's curvature changes smoothly over it: a convex object's second differences
 // share one sign, and where its phases cover only part of the shape's cycle the plain product
 // would not average to zero), by weighted least squares over the samples' blocks (below). se:
-// its standard error over those blocks. The ripple also
-// grows with the phase step (up − um)², but weighting by it trusts the steepest samples, the
-// flanks of objects next to their edges, most: through the skull capture's geometry at γ = 2.2
-// PhaseShift3Unwrap's median error was 2.5 px with that weight and is 1.3 px without.
+// its standard error over those blocks. The ripple also grows with the phase step (up − um)²,
+// but weighting by it trusts the steepest samples, the flanks of objects next to their edges,
+// most: through the skull capture's geometry at γ = 2.2 PhaseShift3Unwrap's median error was
+// 2.5 px with that weight and is 1.3 px without.
 double rippleCorrelation(const std::vector<RippleSample>& s, PhaseFormula f, double gamma, double& se) {
     const size_t n = s.size();
     int blocks = 0;
@@ -62,14 +62,13 @@ double rippleCorrelation(const std::vector<RippleSample>& s, PhaseFormula f, dou
         refMean += x.ref;
     }
     refMean /= n;
-    // The phases corrected for γ (none to correct at γ = 1).
+    // The phases (um, u0, up, ref per sample), corrected for γ (none to correct at γ = 1).
+    std::vector<float> u(4 * n);
+    for (size_t i = 0; i < n; ++i)
+        u[4 * i] = s[i].um, u[4 * i + 1] = s[i].u0, u[4 * i + 2] = s[i].up, u[4 * i + 3] = s[i].ref;
     const GammaPhaseCorrection& corr = GammaPhaseCorrection::shared(gamma, f);
-    std::vector<float> u;
     if (corr.active()) {
-        u.resize(4 * n);
         std::vector<float> tmp(4 * n);
-        for (size_t i = 0; i < n; ++i)
-            u[4 * i] = s[i].um, u[4 * i + 1] = s[i].u0, u[4 * i + 2] = s[i].up, u[4 * i + 3] = s[i].ref;
         bendCorrect(corr, u.data(), static_cast<int>(4 * n), tmp.data());
     }
     const RippleShape& shape = RippleShape::of(f);
@@ -81,8 +80,7 @@ double rippleCorrelation(const std::vector<RippleSample>& s, PhaseFormula f, dou
     std::vector<Row> rows(n);
     double m[5] = {0, 0, 0, 0, 0}, mp[3] = {0, 0, 0}, mr[3] = {0, 0, 0};  // Σtᵏ, Σp·tᵏ, Σr·tᵏ
     for (size_t i = 0; i < n; ++i) {
-        const float um = u.empty() ? s[i].um : u[4 * i], u0 = u.empty() ? s[i].u0 : u[4 * i + 1];
-        const float up = u.empty() ? s[i].up : u[4 * i + 2], ref = u.empty() ? s[i].ref : u[4 * i + 3];
+        const float um = u[4 * i], u0 = u[4 * i + 1], up = u[4 * i + 2], ref = u[4 * i + 3];
         const int b = std::min(RippleShape::kBins - 1, static_cast<int>((ref - std::floor(ref)) * RippleShape::kBins));
         Row& q = rows[i];
         q.r = u0 - 0.5f * (um + up);
