@@ -11,7 +11,9 @@
 // frames' mean, compared with the cue's mean and amplitude, measures cos(a − b).
 //  * Horizontal only: a = (ψ ± acos(cos(a − b)))/2 + mπ; the cue picks the candidate. Pixels
 //    where the choice is ambiguous or acos is ill-conditioned are masked (~15 % of an ideal
-//    view), and accuracy is lower than with "both".
+//    view). With camera noise the cue still picks the wrong sign where the two candidates are
+//    close (docs/codecs.md: 12 % of the default scene's decoded pixels beyond 4 px), so use
+//    "both" with this codec.
 //  * Both directions (the vertical block is the transposed pattern set): the two fine phases
 //    ψh = a + 2πr/200 and ψv = 2πr/pv + 2πc/200 form a 2x2 linear system in (c, r), solved
 //    exactly after choosing the integer periods with the cues.
