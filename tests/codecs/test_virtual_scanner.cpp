@@ -71,8 +71,11 @@ TEST_P(VirtualScannerAccuracy, PlaneDepthWithinBound) {
         const cv::Mat& got = axis == 0 ? maps.up : maps.vp;
         if (got.empty()) continue;
         const cv::Mat& truth = axis == 0 ? gt.up : gt.vp;
+        // Wrapped: a quarter of the axis off or more (a cue read across its wrap at the screen's
+        // edge puts a pixel at the other end).
+        const double quarter = 0.25 * (axis == 0 ? screen.width : screen.height);
         double ss = 0;
-        long n = 0, lit = 0;
+        long n = 0, lit = 0, wrapped = 0;
         for (int y = 0; y < gt.mask.rows; ++y)
             for (int x = 0; x < gt.mask.cols; ++x) {
                 if (!gt.mask.at<uchar>(y, x)) continue;
@@ -81,12 +84,20 @@ TEST_P(VirtualScannerAccuracy, PlaneDepthWithinBound) {
                 const double d = got.at<float>(y, x) - truth.at<float>(y, x);
                 ss += d * d;
                 ++n;
+                wrapped += std::abs(d) >= quarter;
             }
         ASSERT_GT(n, 0) << name << ": empty mask on a well-exposed plane";
         const double rms = std::sqrt(ss / n);
-        std::printf("[ virtual scanner ] %-22s %-4s %s rms %.4f px, completeness %.1f %%\n", name.c_str(),
-                    toString(dir).c_str(), axis ? "vp" : "up", rms, 100.0 * n / lit);
+        std::printf("[ virtual scanner ] %-22s %-4s %s rms %.4f px, completeness %.1f %%, wrapped %ld\n",
+                    name.c_str(), toString(dir).c_str(), axis ? "vp" : "up", rms, 100.0 * n / lit, wrapped);
         EXPECT_GE(double(n) / lit, bounds().at(name).completeness) << name << " " << toString(dir);
+        // No coordinate wrapped, but for PhaseShift2p1 (1 pixel measured) and a single-axis
+        // PhaseShiftDescatter, whose cue picks the wrong sign at the screen's edges too
+        // (docs/codecs.md; measured 8 and 101 pixels, 0.013 %). Its "both" had 235 vp values
+        // wrapped before it had the wrap guard.
+        const bool descatterSingle = name == "PhaseShiftDescatter" && dir != CodecDir::Both;
+        const double allowed = descatterSingle ? 3e-4 * n : (name == "PhaseShift2p1" ? 5 : 0);
+        EXPECT_LE(wrapped, allowed) << name << " " << toString(dir) << (axis ? " vp" : " up");
     }
     if (!hasHorizontal(dir)) return;  // depth needs the column code with this horizontal-baseline rig
     maps.vp.release();                // depth from up alone (the vp plane is nearly parallel to the rays)

@@ -511,17 +511,29 @@ AxisMaps PhaseShiftDescatterDecoder::decodeAxis(const cv::Mat* frames, const Cod
     const float p = static_cast<float>(a.length) / E::kPeriods;
     const GammaModel& model = gammaModel(estimateGamma(frames, 0));
     const int n = size.width;
-    kernels::forRows(size.height, [&](int r0, int r1) {
-        // Per stripe: 6 sample rows, peak, P, z, B, Bc, dm, margin (~80 KB, cache-resident).
-        kernels::RowScratch s(13, n);
+    // Per stripe: 6 sample rows, peak, P, z, B, Bc, dm, margin (~80 KB, cache-resident).
+    auto decodeRow = [&](kernels::RowScratch& s, int y, float* coord, uchar* mask, uchar* shading) {
         float *v = s.row(0), *peak = s.row(6), *P = s.row(7), *z = s.row(8), *B = s.row(9), *Bc = s.row(10),
               *dm = s.row(11), *g = s.row(12);
+        const uchar* I[6];
+        for (int k = 0; k < 6; ++k) I[k] = frames[k].ptr<uchar>(y);
+        blockFrames(I, n, model, float(E::kPeriods) * kInvTwoPi, v, peak, P, z, B, Bc, dm);
+        choose(P, z, B, Bc, dm, peak, n, p, coord, g);
+        finish(g, B, n, mask, shading);
+    };
+    // The cue wraps at the screen's edge, so the fine phase's noise can carry a pixel seeing one
+    // end of the screen to the other (a whole axis off): the wrap guard of the one-period codes.
+    kernels::RowScratch sampleScratch(13, n);
+    const double K = kernels::measureWrapNoise(size.height, n, static_cast<float>(a.length),
+                                               [&](int y, float* c, uchar* m, uchar* sh) {
+                                                   decodeRow(sampleScratch, y, c, m, sh);
+                                               });
+    kernels::forRows(size.height, [&](int r0, int r1) {
+        kernels::RowScratch s(13, n);
         for (int y = r0; y < r1; ++y) {
-            const uchar* I[6];
-            for (int k = 0; k < 6; ++k) I[k] = frames[k].ptr<uchar>(y);
-            blockFrames(I, n, model, float(E::kPeriods) * kInvTwoPi, v, peak, P, z, B, Bc, dm);
-            choose(P, z, B, Bc, dm, peak, n, p, out.coord.ptr<float>(y), g);
-            finish(g, B, n, out.mask.ptr<uchar>(y), out.shading.ptr<uchar>(y));
+            decodeRow(s, y, out.coord.ptr<float>(y), out.mask.ptr<uchar>(y), out.shading.ptr<uchar>(y));
+            kernels::maskWrapRow(out.coord.ptr<float>(y), out.shading.ptr<uchar>(y), static_cast<float>(a.length), K,
+                                 n, out.mask.ptr<uchar>(y));
         }
     });
     return out;
@@ -547,20 +559,55 @@ DecodedMaps PhaseShiftDescatterDecoder::decode(const FrameSequence& frames) cons
     // One response model for the sequence, fitted on the horizontal block.
     const GammaModel& model = gammaModel(estimateGamma(&frames[0], 0));
     const int n = size.width;
-    kernels::forRows(size.height, [&](int r0, int r1) {
-        // Per stripe: 6 sample rows (reused per block), and per block peak, P, cue, B, Bc, dm.
-        kernels::RowScratch s(19, n);
+    // Per stripe: 6 sample rows (reused per block), and per block peak, P, cue, B, Bc, dm.
+    auto decodeRow = [&](kernels::RowScratch& s, int y, float* up, float* vp, uchar* mask, uchar* shading) {
         float* v = s.row(0);
         float *pkh = s.row(6), *fh = s.row(7), *c0 = s.row(8), *Bh = s.row(9), *Bch = s.row(10), *dmh = s.row(11);
         float *pkv = s.row(12), *fv = s.row(13), *r0v = s.row(14), *Bv = s.row(15), *Bcv = s.row(16),
               *dmv = s.row(17), *g = s.row(18);
+        const uchar *Ih[6], *Iv[6];
+        for (int j = 0; j < 6; ++j) Ih[j] = frames[j].ptr<uchar>(y), Iv[j] = frames[6 + j].ptr<uchar>(y);
+        blockFrames(Ih, n, model, float(W) * kInvTwoPi, v, pkh, fh, c0, Bh, Bch, dmh);
+        blockFrames(Iv, n, model, float(H) * kInvTwoPi, v, pkv, fv, r0v, Bv, Bcv, dmv);
+        solve(fh, c0, Bh, pkh, fv, r0v, Bv, pkv, n, k, up, vp, g);
+        finish(g, Bh, n, mask, shading);
+    };
+    // The wrap guard on both coordinates (each cue wraps at its screen edge; see decodeAxis),
+    // each with its own noise, from the same sampled rows: the vertical pass reads the rows the
+    // horizontal one decoded.
+    struct Sampled {
+        std::vector<float> vp;
+        std::vector<uchar> mask, shading;
+    };
+    std::vector<Sampled> sampled(size.height);
+    kernels::RowScratch sampleScratch(19, n);
+    auto decodeSampled = [&](int y, float* up) {
+        Sampled& r = sampled[y];
+        r.vp.resize(n), r.mask.resize(n), r.shading.resize(n);
+        decodeRow(sampleScratch, y, up, r.vp.data(), r.mask.data(), r.shading.data());
+    };
+    const double Kh = kernels::measureWrapNoise(size.height, n, float(W), [&](int y, float* c, uchar* m, uchar* sh) {
+        decodeSampled(y, c);
+        std::copy(sampled[y].mask.begin(), sampled[y].mask.end(), m);
+        std::copy(sampled[y].shading.begin(), sampled[y].shading.end(), sh);
+    });
+    const double Kv = kernels::measureWrapNoise(size.height, n, float(H), [&](int y, float* c, uchar* m, uchar* sh) {
+        if (sampled[y].vp.empty()) {  // the same rows as above, so not expected
+            std::vector<float> up(n);
+            decodeSampled(y, up.data());
+        }
+        const Sampled& r = sampled[y];
+        std::copy(r.vp.begin(), r.vp.end(), c);
+        std::copy(r.mask.begin(), r.mask.end(), m);
+        std::copy(r.shading.begin(), r.shading.end(), sh);
+    });
+    kernels::forRows(size.height, [&](int r0, int r1) {
+        kernels::RowScratch s(19, n);
         for (int y = r0; y < r1; ++y) {
-            const uchar *Ih[6], *Iv[6];
-            for (int j = 0; j < 6; ++j) Ih[j] = frames[j].ptr<uchar>(y), Iv[j] = frames[6 + j].ptr<uchar>(y);
-            blockFrames(Ih, n, model, float(W) * kInvTwoPi, v, pkh, fh, c0, Bh, Bch, dmh);
-            blockFrames(Iv, n, model, float(H) * kInvTwoPi, v, pkv, fv, r0v, Bv, Bcv, dmv);
-            solve(fh, c0, Bh, pkh, fv, r0v, Bv, pkv, n, k, out.up.ptr<float>(y), out.vp.ptr<float>(y), g);
-            finish(g, Bh, n, out.mask.ptr<uchar>(y), out.shading.ptr<uchar>(y));
+            uchar *m = out.mask.ptr<uchar>(y), *sh = out.shading.ptr<uchar>(y);
+            decodeRow(s, y, out.up.ptr<float>(y), out.vp.ptr<float>(y), m, sh);
+            kernels::maskWrapRow(out.up.ptr<float>(y), sh, float(W), Kh, n, m);
+            kernels::maskWrapRow(out.vp.ptr<float>(y), sh, float(H), Kv, n, m);
         }
     });
     return out;

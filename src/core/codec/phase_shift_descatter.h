@@ -18,6 +18,8 @@
 //    ψh = a + 2πr/200 and ψv = 2πr/pv + 2πc/200 form a 2x2 linear system in (c, r), solved
 //    exactly after choosing the integer periods with the cues.
 //  * Vertical only: the horizontal case transposed.
+// Each cue wraps at its screen edge: the one-period codes' wrap guard masks the pixels whose
+// coordinate lies within four noise deviations of it (kernels::measureWrapNoise).
 // An uncompensated power-law projector response v^γ is fitted per sequence (the fine/cue
 // amplitude ratio must not vary with the phase) and undone before decoding (docs/codecs.md).
 #pragma once
