@@ -59,9 +59,13 @@ std::vector<Row> runScene(const sim::VirtualScanner& scanner, const std::vector<
                 const auto dec = CodecRegistry::instance().createDecoder(name, p);
                 const FrameSequence frames = scanner.renderSequence(*enc);
                 r.frames = static_cast<int>(frames.size());
+                // A first, untimed decode faults the decoder's buffers in; each timed one
+                // starts with the previous maps freed, so it reuses their memory as a scanner's
+                // steady state does.
                 std::vector<double> times;
-                DecodedMaps maps;
+                DecodedMaps maps = dec->decode(frames);
                 for (int i = 0; i < repeat; ++i) {
+                    maps = DecodedMaps();
                     const auto t0 = Clock::now();
                     maps = dec->decode(frames);
                     times.push_back(
@@ -188,7 +192,7 @@ int runAccuracy(const Args& args) {
        << "that the codec reconstructed; RMS ≤1 mm: the same without outliers; P95: 95th "
        << "percentile of |error|; Completeness: reconstructed share of the pixels that see a "
        << "surface lit by the projector; Outliers: share of reconstructed pixels with |error| > "
-       << "1 mm; Decode: median of " << repeat << " decodes of one sequence with "
+       << "1 mm; Decode: median of " << repeat << " decodes of one sequence (after a first, untimed one) with "
        << cv::getNumThreads() << " threads on the machine that ran the command ("
        << std::thread::hardware_concurrency() << " hardware threads; wall-clock, so it varies "
        << "with the machine's load).\n\n"
@@ -231,7 +235,8 @@ SL_CLI_COMMAND(Command{
     "Renders each registered codec's sequence (every supported direction) of the default scene\n"
     "and of a plane at 500 mm with the virtual scanner, decodes and triangulates it, and\n"
     "compares with the ground truth: RMS, inlier RMS and 95th-percentile depth error (mm),\n"
-    "completeness (%), outliers > 1 mm (%) and decode time (median of N decodes, default 3).\n"
+    "completeness (%), outliers > 1 mm (%) and decode time (median of N decodes after a first,\n"
+    "untimed one, default 3).\n"
     "Writes Markdown to FILE (atomically) or prints it. The project's table is made with\n"
     "  slstudio-cli accuracy --out docs/accuracy.md\n\n"
     "  --rig R / --scene S   as for 'simulate' (default: the shipped rig and scene)\n"
