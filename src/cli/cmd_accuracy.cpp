@@ -192,7 +192,8 @@ int runAccuracy(const Args& args) {
        << "that the codec reconstructed; RMS ≤1 mm: the same without outliers; P95: 95th "
        << "percentile of |error|; Completeness: reconstructed share of the pixels that see a "
        << "surface lit by the projector; Outliers: share of reconstructed pixels with |error| > "
-       << "1 mm; Decode: median of " << repeat << " decodes of one sequence (after a first, untimed one) with "
+       << "1 mm; Decode: median of " << repeat
+       << " decodes of one sequence (after a first, untimed one) with "
        << cv::getNumThreads() << " threads on the machine that ran the command ("
        << std::thread::hardware_concurrency() << " hardware threads; wall-clock, so it varies "
        << "with the machine's load).\n\n"

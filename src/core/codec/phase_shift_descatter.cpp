@@ -576,31 +576,28 @@ DecodedMaps PhaseShiftDescatterDecoder::decode(const FrameSequence& frames) cons
     // each with its own noise, from the same sampled rows: the vertical pass reads the rows the
     // horizontal one decoded.
     struct Sampled {
-        std::vector<float> vp;
+        std::vector<float> up, vp;
         std::vector<uchar> mask, shading;
     };
     std::vector<Sampled> sampled(size.height);
     kernels::RowScratch sampleScratch(19, n);
-    auto decodeSampled = [&](int y, float* up) {
+    auto sampledRow = [&](int y) -> const Sampled& {
         Sampled& r = sampled[y];
-        r.vp.resize(n), r.mask.resize(n), r.shading.resize(n);
-        decodeRow(sampleScratch, y, up, r.vp.data(), r.mask.data(), r.shading.data());
-    };
-    const double Kh = kernels::measureWrapNoise(size.height, n, float(W), [&](int y, float* c, uchar* m, uchar* sh) {
-        decodeSampled(y, c);
-        std::copy(sampled[y].mask.begin(), sampled[y].mask.end(), m);
-        std::copy(sampled[y].shading.begin(), sampled[y].shading.end(), sh);
-    });
-    const double Kv = kernels::measureWrapNoise(size.height, n, float(H), [&](int y, float* c, uchar* m, uchar* sh) {
-        if (sampled[y].vp.empty()) {  // the same rows as above, so not expected
-            std::vector<float> up(n);
-            decodeSampled(y, up.data());
+        if (r.up.empty()) {
+            r.up.resize(n), r.vp.resize(n), r.mask.resize(n), r.shading.resize(n);
+            decodeRow(sampleScratch, y, r.up.data(), r.vp.data(), r.mask.data(), r.shading.data());
         }
-        const Sampled& r = sampled[y];
-        std::copy(r.vp.begin(), r.vp.end(), c);
-        std::copy(r.mask.begin(), r.mask.end(), m);
-        std::copy(r.shading.begin(), r.shading.end(), sh);
-    });
+        return r;
+    };
+    auto guardNoise = [&](float length, std::vector<float> Sampled::*coord) {
+        return kernels::measureWrapNoise(size.height, n, length, [&](int y, float* c, uchar* m, uchar* sh) {
+            const Sampled& r = sampledRow(y);
+            std::copy((r.*coord).begin(), (r.*coord).end(), c);
+            std::copy(r.mask.begin(), r.mask.end(), m);
+            std::copy(r.shading.begin(), r.shading.end(), sh);
+        });
+    };
+    const double Kh = guardNoise(float(W), &Sampled::up), Kv = guardNoise(float(H), &Sampled::vp);
     kernels::forRows(size.height, [&](int r0, int r1) {
         kernels::RowScratch s(19, n);
         for (int y = r0; y < r1; ++y) {
