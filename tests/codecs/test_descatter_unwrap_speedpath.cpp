@@ -119,15 +119,19 @@ TEST(DescatterUnwrapSpeedPath, UnwrapRunPathAndPerPixelFillAgree) {
     EXPECT_LT(worstDiff(maps[0].up, maps[1].up, both), 1e-3);  // px
 }
 
-// Both directions (the 2x2 solve) with a linear projector, and one direction through an
-// uncompensated gamma of 2.2 (the linearisation path), at every level against the baseline.
-TEST(DescatterUnwrapSpeedPath, DescatterBothAndGammaPathsDecodeTheSameAtEveryLevel) {
+// Both directions (the 2x2 solve) and each single axis (the field decoder's hand-written rows)
+// with a linear projector, and one direction through an uncompensated gamma of 2.2 (the
+// linearisation path), at every level against the baseline.
+TEST(DescatterUnwrapSpeedPath, DescatterPathsDecodeTheSameAtEveryLevel) {
     LevelGuard g;
     struct Case {
         CodecDir dir;
         double gamma;
     };
-    for (const Case c : {Case{CodecDir::Both, 1.0}, Case{CodecDir::Horizontal, 2.2}}) {
+    // Both directions; each single axis through the hand-written row decoder (linear projector);
+    // the gamma-corrected path.
+    for (const Case c : {Case{CodecDir::Both, 1.0}, Case{CodecDir::Horizontal, 1.0}, Case{CodecDir::Vertical, 1.0},
+                         Case{CodecDir::Horizontal, 2.2}}) {
         const CodecParams p{kW, kH, c.dir};
         auto enc = CodecRegistry::instance().createEncoder("PhaseShiftDescatter", p);
         auto dec = CodecRegistry::instance().createDecoder("PhaseShiftDescatter", p);
@@ -139,8 +143,10 @@ TEST(DescatterUnwrapSpeedPath, DescatterBothAndGammaPathsDecodeTheSameAtEveryLev
         simd::setMaxLevel(simd::Level::Baseline);
         const DecodedMaps ref = dec->decode(frames);
         const std::string what = toString(c.dir) + ", gamma " + std::to_string(c.gamma);
-        // The baseline build itself is right: no pixel off by a period.
-        const CoordError e = compareCoord(ref.up, view.u, ref.mask, 0.25 * kW / 16);
+        // The baseline build itself is right: no pixel off by a quarter period.
+        const bool vertical = c.dir == CodecDir::Vertical;
+        const CoordError e = vertical ? compareCoord(ref.vp, view.v, ref.mask, 0.25 * kH / 16)
+                                      : compareCoord(ref.up, view.u, ref.mask, 0.25 * kW / 16);
         EXPECT_EQ(e.bad, 0) << what;
         EXPECT_GT(e.completeness(), c.dir == CodecDir::Both ? 0.95 : 0.5) << what;
         for (simd::Level level : {simd::Level::Avx2, simd::Level::Avx512}) {
@@ -150,8 +156,10 @@ TEST(DescatterUnwrapSpeedPath, DescatterBothAndGammaPathsDecodeTheSameAtEveryLev
             const double total = double(ref.mask.total());
             const cv::Mat both = ref.mask & got.mask;
             EXPECT_LE(cv::countNonZero(ref.mask != got.mask) / total, 1e-3) << what << ", " << simd::levelName(level);
-            EXPECT_LT(worstDiff(ref.up, got.up, both), 1e-3) << what << ", " << simd::levelName(level);
-            if (c.dir == CodecDir::Both) {
+            if (c.dir != CodecDir::Vertical) {
+                EXPECT_LT(worstDiff(ref.up, got.up, both), 1e-3) << what << ", " << simd::levelName(level);
+            }
+            if (c.dir != CodecDir::Horizontal) {
                 EXPECT_LT(worstDiff(ref.vp, got.vp, both), 1e-3) << what << ", " << simd::levelName(level);
             }
         }

@@ -38,7 +38,7 @@ const std::map<std::string, Bound>& bounds() {
         {"PhaseShift2p1", {14.0, 0.95}},      {"PhaseShift2x3", {0.38, 0.95}},
         {"PhaseShift3", {7.2, 0.95}},         {"PhaseShift3FastWrap", {9.0, 0.95}},
         {"PhaseShift3Unwrap", {1.5, 0.95}},   {"PhaseShift4", {8.3, 0.95}},
-        {"PhaseShiftDescatter", {3.8, 0.7}},  {"PhaseShiftHeterodyne", {0.08, 0.95}},
+        {"PhaseShiftDescatter", {0.87, 0.78}}, {"PhaseShiftHeterodyne", {0.08, 0.95}},
         {"PhaseShiftMicro", {0.18, 0.95}},    {"PhaseShiftModulated", {0.22, 0.95}},
         {"PhaseShiftN", {0.115, 0.95}},       {"PhaseShiftNStep", {0.15, 0.95}},
     };
@@ -91,12 +91,10 @@ TEST_P(VirtualScannerAccuracy, PlaneDepthWithinBound) {
         std::printf("[ virtual scanner ] %-22s %-4s %s rms %.4f px, completeness %.1f %%, wrapped %ld\n",
                     name.c_str(), toString(dir).c_str(), axis ? "vp" : "up", rms, 100.0 * n / lit, wrapped);
         EXPECT_GE(double(n) / lit, bounds().at(name).completeness) << name << " " << toString(dir);
-        // No coordinate wrapped, but for PhaseShift2p1 (1 pixel measured) and a single-axis
-        // PhaseShiftDescatter, whose cue picks the wrong sign at the screen's edges too
-        // (docs/codecs.md; measured 8 and 101 pixels, 0.013 %). Its "both" had 235 vp values
-        // wrapped before it had the wrap guard.
-        const bool descatterSingle = name == "PhaseShiftDescatter" && dir != CodecDir::Both;
-        const double allowed = descatterSingle ? 3e-4 * n : (name == "PhaseShift2p1" ? 5 : 0);
+        // No coordinate wrapped, but for PhaseShift2p1 (1 pixel measured). PhaseShiftDescatter's
+        // "both" had 235 vp values wrapped before it had the wrap guard, and its single axis 8
+        // (h) and 101 (v) before its field decoder (docs/codecs.md).
+        const double allowed = name == "PhaseShift2p1" ? 5 : 0;
         EXPECT_LE(wrapped, allowed) << name << " " << toString(dir) << (axis ? " vp" : " up");
     }
     if (!hasHorizontal(dir)) return;  // depth needs the column code with this horizontal-baseline rig
@@ -146,9 +144,10 @@ INSTANTIATE_TEST_SUITE_P(Codecs, VirtualScannerAccuracy, ::testing::ValuesIn(cas
 // before kernels::measureWrapNoise; 694–2422 without the blur); PhaseShiftHeterodyne and
 // PhaseShiftMicro 0 with their island filter (kernels::IslandFilter; 51 pixels up to 1034 px
 // off and 179 up to 145 px off before it: specks of at most about 30 pixels that pass every
-// per-pixel test), FastRatio 3 (a noisy ramp), PhaseShift3Unwrap 1. Without the blur all of
+// per-pixel test), FastRatio 3 (a noisy ramp), PhaseShift3Unwrap 1, PhaseShiftDescatter 0
+// (893 when its cue picked the acos branch, before its field decoder). Without the blur all of
 // them are at 0. Not listed: GrayCode (spec-exact; 76 through this blur, whose finest planes
-// it cannot resolve) and PhaseShiftDescatter (its single-axis acos branch).
+// it cannot resolve).
 class DefocusedScene : public ::testing::TestWithParam<std::string> {};
 
 sim::VirtualScanner& defocusedScanner() {
@@ -209,7 +208,7 @@ std::vector<std::string> defocusCases() {
     return {"PhaseShift2x3",       "PhaseShift3Unwrap",  "PhaseShiftNStep",      "PhaseShiftModulated",
             "PhaseShiftMicro",     "GrayCodeInverse",    "GrayCodePhaseShift",   "PhaseShiftHeterodyne",
             "PhaseShiftN",         "PhaseShift3",        "PhaseShift4",          "PhaseShift3FastWrap",
-            "PhaseShift2p1",       "FastRatio"};
+            "PhaseShift2p1",       "FastRatio",          "PhaseShiftDescatter"};
 }
 
 INSTANTIATE_TEST_SUITE_P(Codecs, DefocusedScene, ::testing::ValuesIn(defocusCases()),

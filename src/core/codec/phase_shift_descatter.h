@@ -9,11 +9,15 @@
 //   ½cos(a − b) + ½cos(a + b − 2φk),  a = 2πc/p, b = 2πr/200,
 // so the 3-step phase measures −(a + b) (the original treated it as a and was wrong), and the
 // frames' mean, compared with the cue's mean and amplitude, measures cos(a − b).
-//  * Horizontal only: a = (ψ ± acos(cos(a − b)))/2 + mπ; the cue picks the candidate. Pixels
-//    where the choice is ambiguous or acos is ill-conditioned are masked (~15 % of an ideal
-//    view). With camera noise the cue still picks the wrong sign where the two candidates are
-//    close (docs/codecs.md: 12 % of the default scene's decoded pixels beyond 4 px), so use
-//    "both" with this codec.
+//  * Horizontal only: a = (ψ ± acos(cos(a − b)))/2 + mπ. The two signs give a and b swapped,
+//    and the 1-period cue alone cannot tell them apart where they lie close. b follows the
+//    projector row, so it is smooth over a surface: the decoder learns its field on 16 x 16
+//    pixel blocks from every 8th row (first from the pixels whose cue choice is clear, then
+//    from those that field decides with a margin), lets the field pick the sign at every pixel
+//    and the cue the half period. Masked: sin α < 0.3 (acos ill-conditioned), the field more
+//    than 0.05 turns from the chosen candidate, the cue more than 0.15 periods from it, and
+//    islands half a period off their surroundings (kernels::IslandFilter over the pixels that
+//    pass their own tests). About 18 % of a plane is masked; docs/codecs.md has the errors.
 //  * Both directions (the vertical block is the transposed pattern set): the two fine phases
 //    ψh = a + 2πr/200 and ψv = 2πr/pv + 2πc/200 form a 2x2 linear system in (c, r), solved
 //    exactly after choosing the integer periods with the cues.
