@@ -1,7 +1,7 @@
 // Width-generic body of PhaseShiftDescatter's hand-written single-axis row decoder
 // (phase_shift_descatter.cpp): decodeRowKernelBody and finishAxisBody fused, reading the frames'
-// bytes and the field of b's segments directly, so that nothing but the outputs leaves the
-// registers. Included inside a namespace and a `#pragma GCC target` region, after
+// bytes and the field of b's segments directly, with nothing in memory between them but a
+// strip of block quantities in L1. Included inside a namespace and a `#pragma GCC target` region, after
 // simd_vec_math.inc and the including file's definitions, for that region's instruction set, of
 //   VI loadU8(const uchar*)              kW bytes widened to int32
 //   void storeMaskBytes(uchar*, VI)      kW bytes: 255 where the lane is set, else 0
@@ -13,21 +13,27 @@
 // and of kInvSqrt3, kInvTwoPi, kFieldBlock. The arithmetic is decodeRowKernelBody's, statement
 // for statement (the atan2 is avx2::atan2p8n's form of the same polynomials).
 
-// U·kW pixels from pixel x (chunk j at x + j·kW): the frames' bytes at src[k] + j·kW, the
-// outputs at u, keep, conn, sh (+ j·kW). The chunks' statements are interleaved, so that the
-// out-of-order core has independent work behind each chunk's long chain (two atan2, three
-// roots, a division).
+// The row is decoded in strips of kStrip pixels, each in two passes over its chunks of kW
+// pixels, with the block quantities in between in a small buffer (it stays in L1): one pass
+// with every quantity live spills most of them on the 16 registers of the AVX2 build.
+constexpr int kStrip = 128;
+struct DescatterStrip {
+    float P[kStrip], z[kStrip], S[kStrip], C[kStrip], B2[kStrip], xr[kStrip], own[kStrip];
+};
+
 #define SL_EACH _Pragma("GCC unroll 4") for (int j = 0; j < U; ++j)
+// First pass, U·kW pixels from the frames' bytes at src[k] (chunk j at src[k] + j·kW) into the
+// strip at offset o: P = −φ/2π, the cue z in periods, S, C, B², cos(a − b) unclamped (xr), the
+// pixel's own tests as a margin (3B > 25, no clipped sample, |xr| < 1.2); and the shading.
 template <int U>
-SL_VINLINE void descatterChunks(const uchar* const* src, int x, const float* seg, float cueScale, float p, float L,
-                                float* u, uchar* keep, uchar* conn, uchar* sh) {
+SL_VINLINE void descatterBlockChunks(const uchar* const* src, int o, float cueScale, DescatterStrip& t, uchar* sh) {
     const VF third = splat(1.f / 3), is3 = splat(kInvSqrt3), two = splat(2.f);
     const VI absMask = splatI(0x7fffffff);
     VF S[U], C[U], Sc[U], Cc[U], dm[U], pk[U], phase[U], cuePhase[U];
     SL_EACH {
-        const int o = j * kW;
-        const VI b0 = loadU8(src[0] + o), b1 = loadU8(src[1] + o), b2 = loadU8(src[2] + o);
-        const VI b3 = loadU8(src[3] + o), b4 = loadU8(src[4] + o), b5 = loadU8(src[5] + o);
+        const int d = j * kW;
+        const VI b0 = loadU8(src[0] + d), b1 = loadU8(src[1] + d), b2 = loadU8(src[2] + d);
+        const VI b3 = loadU8(src[3] + d), b4 = loadU8(src[4] + d), b5 = loadU8(src[5] + d);
         const VF F0 = toF(b0), F1 = toF(b1), F2 = toF(b2), C0 = toF(b3), C1 = toF(b4), C2 = toF(b5);
         VI m = b0 > b1 ? b0 : b1;
         m = m > b2 ? m : b2;
@@ -41,64 +47,93 @@ SL_VINLINE void descatterChunks(const uchar* const* src, int x, const float* seg
     }
     atan2pn<U, false>(S, C, phase);
     atan2pn<U, true>(Sc, Cc, cuePhase);  // the cue only picks the half period
-    VF B2[U], B[U], xr[U], xc[U], A[U], sn[U], z[U];
     SL_EACH {
-        B2[j] = S[j] * S[j] + C[j] * C[j];
-        B[j] = vsqrt(B2[j]);
-        xr[j] = two * dm[j] / vmax(vsqrt(Sc[j] * Sc[j] + Cc[j] * Cc[j]), splat(1e-20f));
-        xc[j] = vmin(vmax(xr[j], splat(-1.f)), splat(1.f));
-        z[j] = cuePhase[j] * splat(cueScale);
+        const int i = o + j * kW;
+        const VF B2 = S[j] * S[j] + C[j] * C[j], B = vsqrt(B2);
+        const VF xr = two * dm[j] / vmax(vsqrt(Sc[j] * Sc[j] + Cc[j] * Cc[j]), splat(1e-20f));
+        storeF(t.P + i, phase[j] * splat(-kInvTwoPi));
+        storeF(t.z + i, cuePhase[j] * splat(cueScale));
+        storeF(t.S + i, S[j]);
+        storeF(t.C + i, C[j]);
+        storeF(t.B2 + i, B2);
+        storeF(t.xr + i, xr);
+        storeF(t.own + i, vmin(vmin(splat(3.f) * B - splat(25.f), splat(255.f) - pk[j]),
+                               splat(1.2f) - asF(asI(xr) & absMask)));
+        storeSatBytes(sh + j * kW, splat(3.f) * B);
     }
+}
+
+// Second pass, U·kW pixels of the strip from offset o (pixel x of the row): the field of b, the
+// sign, the half period and the margins; the coordinate at u, the masks at keep and conn.
+template <int U>
+SL_VINLINE void descatterChooseChunks(const DescatterStrip& t, int o, int x, const float* seg, float p, float L,
+                                      float* u, uchar* keep, uchar* conn) {
+    const VI absMask = splatI(0x7fffffff);
     SL_EACH {
-        // acosp
-        const VF ax = asF(asI(xc[j]) & absMask);
-        const VF poly = ((splat(-0.0187293f) * ax + splat(0.0742610f)) * ax - splat(0.2121144f)) * ax + splat(1.5707288f);
-        const VF ra = vsqrt(splat(1.f) - ax) * poly;
-        A[j] = (xc[j] < splat(0.f) ? splat(kPi) - ra : ra) * splat(kInvTwoPi);
-        sn[j] = vsqrt(vmax(splat(0.f), splat(1.f) - xc[j] * xc[j]));
-    }
-    SL_EACH {
+        const int i = o + j * kW;
         VF pc, ps, pd;
         fieldAt(seg, x + j * kW, pc, ps, pd);
-        const VF P = phase[j] * splat(-kInvTwoPi);
-        const VF r = C[j] * pc - S[j] * ps, q = -S[j] * pc - C[j] * ps;
-        const VF dp = xc[j] * r + sn[j] * q, dn = xc[j] * r - sn[j] * q;
+        const VF S = loadF(t.S + i), C = loadF(t.C + i), xr = loadF(t.xr + i), z = loadF(t.z + i);
+        const VF xc = vmin(vmax(xr, splat(-1.f)), splat(1.f));
+        // acosp
+        const VF ax = asF(asI(xc) & absMask);
+        const VF poly = ((splat(-0.0187293f) * ax + splat(0.0742610f)) * ax - splat(0.2121144f)) * ax + splat(1.5707288f);
+        const VF ra = vsqrt(splat(1.f) - ax) * poly;
+        const VF A = (xc < splat(0.f) ? splat(kPi) - ra : ra) * splat(kInvTwoPi);
+        const VF sn = vsqrt(vmax(splat(0.f), splat(1.f) - xc * xc));
+        const VF r = C * pc - S * ps, q = -S * pc - C * ps;
+        const VF dp = xc * r + sn * q, dn = xc * r - sn * q;
         const VF best = vmax(dp, dn), R2 = pc * pc + ps * ps;
-        const VF a = splat(0.5f) * (P + (dp >= dn ? A[j] : -A[j]));
-        const VF h = a - z[j], h2 = two * h;
+        const VF a = splat(0.5f) * (loadF(t.P + i) + (dp >= dn ? A : -A));
+        const VF h = a - z, h2 = splat(2.f) * h;
         const VF magic = splat(12582912.f);
         const VF dz = h - splat(0.5f) * ((h2 + magic) - magic);
-        const VF coord = (z[j] + dz) * splat(p);
+        const VF coord = (z + dz) * splat(p);
         storeF(u + j * kW, coord);
-        const VF own = vmin(vmin(splat(3.f) * B[j] - splat(25.f), splat(255.f) - pk[j]),
-                            splat(1.2f) - asF(asI(xr[j]) & absMask));
-        const VF m0 = vmin(vmin(own, R2 - splat(0.25f) * pd * pd), vmin(coord + splat(0.5f), splat(L - 0.5f) - coord));
-        const VF g1 = vmin(splat(0.91f) - xc[j] * xc[j], vmin(best, best * best - splat(0.65451f) * B2[j] * R2));
+        const VF m0 = vmin(vmin(loadF(t.own + i), R2 - splat(0.25f) * pd * pd),
+                           vmin(coord + splat(0.5f), splat(L - 0.5f) - coord));
+        const VF g1 = vmin(splat(0.91f) - xc * xc, vmin(best, best * best - splat(0.65451f) * loadF(t.B2 + i) * R2));
         const VF g2 = vmin(splat(0.15f) - asF(asI(dz) & absMask), vmin(coord - splat(1.5f), splat(L - 2.5f) - coord));
         const VF g = vmin(m0, vmin(g1, g2));
         storeMaskBytes(keep + j * kW, g > splat(0.f));
         storeMaskBytes(conn + j * kW, m0 > splat(0.f));
-        storeSatBytes(sh + j * kW, splat(3.f) * B[j]);
     }
 }
 #undef SL_EACH
 
-// The row: whole vectors in place, the last partial one through zero-padded copies.
+// m whole chunks' worth of pixels (m ≤ kStrip, a multiple of kW) from pixel x, both passes.
+SL_VINLINE void descatterStrip(const uchar* const* I, int x, int m, const float* seg, float cueScale, float p,
+                               float L, DescatterStrip& t, float* u, uchar* keep, uchar* conn, uchar* sh) {
+    constexpr int U = kDescatterInterleave;
+    int o = 0;
+    for (; o < m; o += (o + U * kW <= m ? U * kW : kW)) {
+        if (((x + o) & 63) < U * kW)
+            for (int k = 0; k < 6; ++k) __builtin_prefetch(I[k] + x + o + 4096);
+        const uchar* src[6];
+        for (int k = 0; k < 6; ++k) src[k] = I[k] + x + o;
+        if (o + U * kW <= m)
+            descatterBlockChunks<U>(src, o, cueScale, t, sh + x + o);
+        else
+            descatterBlockChunks<1>(src, o, cueScale, t, sh + x + o);
+    }
+    for (o = 0; o < m; o += (o + U * kW <= m ? U * kW : kW)) {
+        if (o + U * kW <= m)
+            descatterChooseChunks<U>(t, o, x + o, seg, p, L, u + x + o, keep + x + o, conn + x + o);
+        else
+            descatterChooseChunks<1>(t, o, x + o, seg, p, L, u + x + o, keep + x + o, conn + x + o);
+    }
+}
+
+// The row: whole strips, then the whole chunks left, then the last partial chunk through
+// zero-padded copies.
 SL_VINLINE void descatterRowV(const uchar* const* I, const float* seg, int n, float cueScale, float p,
                               float L, float* u, uchar* keep, uchar* conn, uchar* sh) {
-    constexpr int U = kDescatterInterleave;
+    DescatterStrip t;
     int x = 0;
-    for (; x + U * kW <= n; x += U * kW) {
-        if ((x & 63) < U * kW)
-            for (int k = 0; k < 6; ++k) __builtin_prefetch(I[k] + x + 4096);
-        const uchar* src[6];
-        for (int k = 0; k < 6; ++k) src[k] = I[k] + x;
-        descatterChunks<U>(src, x, seg, cueScale, p, L, u + x, keep + x, conn + x, sh + x);
-    }
-    for (; x + kW <= n; x += kW) {
-        const uchar* src[6];
-        for (int k = 0; k < 6; ++k) src[k] = I[k] + x;
-        descatterChunks<1>(src, x, seg, cueScale, p, L, u + x, keep + x, conn + x, sh + x);
+    while (x + kW <= n) {
+        const int m = std::min(kStrip, (n - x) / kW * kW);
+        descatterStrip(I, x, m, seg, cueScale, p, L, t, u, keep, conn, sh);
+        x += m;
     }
     if (x < n) {
         const int m = n - x;
@@ -109,7 +144,8 @@ SL_VINLINE void descatterRowV(const uchar* const* I, const float* seg, int n, fl
             std::copy(I[k] + x, I[k] + n, in[k]);
             src[k] = in[k];
         }
-        descatterChunks<1>(src, x, seg, cueScale, p, L, c, ok, cn, s);
+        descatterBlockChunks<1>(src, 0, cueScale, t, s);
+        descatterChooseChunks<1>(t, 0, x, seg, p, L, c, ok, cn);
         std::copy(c, c + m, u + x);
         std::copy(ok, ok + m, keep + x);
         std::copy(cn, cn + m, conn + x);
