@@ -223,3 +223,119 @@ SL_VINLINE void descatterSampleRowV(const uchar* const* I, int n, float cueScale
         for (int k = 0; k < 5; ++k) std::copy(o[k], o[k] + m, dst[k] + x);
     }
 }
+
+// Both directions (solveBody and finishBody over blockBody's quantities), in strips as the single
+// axis: per block the fine phase f = −φ/2π, the cue coordinate, B and the peak; then the solve.
+struct DescatterBothStrip {
+    float f[2][kStrip], cue[2][kStrip], B[2][kStrip], pk[2][kStrip];
+};
+
+#define SL_EACH _Pragma("GCC unroll 4") for (int j = 0; j < U; ++j)
+// First pass for block b of U·kW pixels from the frames' bytes at src[k], into the strip at o.
+template <int U>
+SL_VINLINE void descatterBothBlockChunks(const uchar* const* src, int o, int b, float cueScale,
+                                         DescatterBothStrip& t) {
+    const VF third = splat(1.f / 3), is3 = splat(kInvSqrt3), two = splat(2.f);
+    VF S[U], C[U], Sc[U], Cc[U], phase[U], cuePhase[U];
+    SL_EACH {
+        const int d = j * kW;
+        const VI b0 = loadU8(src[0] + d), b1 = loadU8(src[1] + d), b2 = loadU8(src[2] + d);
+        const VI b3 = loadU8(src[3] + d), b4 = loadU8(src[4] + d), b5 = loadU8(src[5] + d);
+        const VF F0 = toF(b0), F1 = toF(b1), F2 = toF(b2), C0 = toF(b3), C1 = toF(b4), C2 = toF(b5);
+        VI m = b0 > b1 ? b0 : b1;
+        m = m > b2 ? m : b2;
+        m = m > b3 ? m : b3;
+        m = m > b4 ? m : b4;
+        m = m > b5 ? m : b5;
+        storeF(t.pk[b] + o + d, toF(m));
+        S[j] = is3 * (F1 - F2), C[j] = (two * F0 - F1 - F2) * third;
+        Sc[j] = is3 * (C1 - C2), Cc[j] = (two * C0 - C1 - C2) * third;
+    }
+    atan2pn<U, false>(S, C, phase);
+    atan2pn<U, false>(Sc, Cc, cuePhase);
+    SL_EACH {
+        const int i = o + j * kW;
+        storeF(t.f[b] + i, phase[j] * splat(-kInvTwoPi));
+        storeF(t.cue[b] + i, cuePhase[j] * splat(cueScale));
+        storeF(t.B[b] + i, vsqrt(S[j] * S[j] + C[j] * C[j]));
+    }
+}
+
+// Second pass: the periods from the cues, the exact 2x2 solve, the margins; up, vp, mask and
+// shading of U·kW pixels from strip offset o.
+template <int U>
+SL_VINLINE void descatterSolveChunks(const DescatterBothStrip& t, int o, const BothConsts& k, float* up, float* vp,
+                                     uchar* mask, uchar* sh) {
+    const VI absMask = splatI(0x7fffffff);
+    const VF magic = splat(12582912.f);
+    SL_EACH {
+        const int i = o + j * kW;
+        const VF fh = loadF(t.f[0] + i), fv = loadF(t.f[1] + i), c0 = loadF(t.cue[0] + i), r0 = loadF(t.cue[1] + i);
+        const VF Bh = loadF(t.B[0] + i), Bv = loadF(t.B[1] + i);
+        const VF eh = c0 * splat(k.a11) + r0 * splat(k.a12) - fh, ev = r0 * splat(k.a22) + c0 * splat(k.a21) - fv;
+        const VF nh = fh + ((eh + magic) - magic), nv = fv + ((ev + magic) - magic);
+        const VF c = splat(k.i11) * nh + splat(k.i12) * nv, r = splat(k.i21) * nh + splat(k.i22) * nv;
+        storeF(up + j * kW, c);
+        storeF(vp + j * kW, r);
+        const VF g1 = vmin(splat(3.f) * vmin(Bh, Bv) - splat(25.f),
+                           splat(255.f) - vmax(loadF(t.pk[0] + i), loadF(t.pk[1] + i)));
+        const VF g2 = vmin(splat(0.25f * k.ph) - asF(asI(c - c0) & absMask),
+                           splat(0.25f * k.pv) - asF(asI(r - r0) & absMask));
+        const VF g3 = vmin(vmin(c + splat(0.5f), splat(k.W) - c), vmin(r + splat(0.5f), splat(k.H) - r));
+        storeMaskBytes(mask + j * kW, vmin(g1, vmin(g2, g3)) > splat(0.f));
+        storeSatBytes(sh + j * kW, splat(3.f) * Bh);
+    }
+}
+#undef SL_EACH
+
+// Both directions on a row: Ih, Iv the two blocks' six frames; strips as descatterRowV.
+SL_VINLINE void descatterBothRowV(const uchar* const* Ih, const uchar* const* Iv, int n, const BothConsts& k,
+                                  float* up, float* vp, uchar* mask, uchar* sh) {
+    constexpr int U = kDescatterInterleave;
+    const float cueScale[2] = {k.W * kInvTwoPi, k.H * kInvTwoPi};
+    const uchar* const* I[2] = {Ih, Iv};
+    DescatterBothStrip t;
+    auto strip = [&](const uchar* const* rows[2], int x, int m, float* u, float* v, uchar* ma, uchar* s) {
+        for (int b = 0; b < 2; ++b)
+            for (int o = 0; o < m; o += (o + U * kW <= m ? U * kW : kW)) {
+                if (((x + o) & 63) < U * kW)
+                    for (int q = 0; q < 6; ++q) __builtin_prefetch(rows[b][q] + o + 4096);
+                const uchar* src[6];
+                for (int q = 0; q < 6; ++q) src[q] = rows[b][q] + o;
+                if (o + U * kW <= m)
+                    descatterBothBlockChunks<U>(src, o, b, cueScale[b], t);
+                else
+                    descatterBothBlockChunks<1>(src, o, b, cueScale[b], t);
+            }
+        for (int o = 0; o < m; o += (o + U * kW <= m ? U * kW : kW)) {
+            if (o + U * kW <= m)
+                descatterSolveChunks<U>(t, o, k, u + o, v + o, ma + o, s + o);
+            else
+                descatterSolveChunks<1>(t, o, k, u + o, v + o, ma + o, s + o);
+        }
+    };
+    int x = 0;
+    while (x + kW <= n) {
+        const int m = std::min(kStrip, (n - x) / kW * kW);
+        const uchar *h[6], *v[6];
+        for (int q = 0; q < 6; ++q) h[q] = Ih[q] + x, v[q] = Iv[q] + x;
+        const uchar* const* rows[2] = {h, v};
+        strip(rows, x, m, up + x, vp + x, mask + x, sh + x);
+        x += m;
+    }
+    if (x < n) {
+        const int m = n - x;
+        uchar in[2][6][kW] = {}, ma[kW], s[kW];
+        float u[kW], v[kW];
+        const uchar *h[6], *w[6];
+        for (int b = 0; b < 2; ++b)
+            for (int q = 0; q < 6; ++q) std::copy(I[b][q] + x, I[b][q] + n, in[b][q]);
+        for (int q = 0; q < 6; ++q) h[q] = in[0][q], w[q] = in[1][q];
+        const uchar* const* rows[2] = {h, w};
+        strip(rows, x, kW, u, v, ma, s);
+        std::copy(u, u + m, up + x);
+        std::copy(v, v + m, vp + x);
+        std::copy(ma, ma + m, mask + x);
+        std::copy(s, s + m, sh + x);
+    }
+}

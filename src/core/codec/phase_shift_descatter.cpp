@@ -735,6 +735,10 @@ void sampleLinearRowAvx512(const uchar* const* I, int n, float cueScale, float* 
                            float* mr, float* mi) {
     avx512d::descatterSampleRowV(I, n, cueScale, sgn, pr, pi, mr, mi);
 }
+void decodeBothLinearRowAvx512(const uchar* const* Ih, const uchar* const* Iv, int n, const BothConsts& k,
+                               float* up, float* vp, uchar* mask, uchar* sh) {
+    avx512d::descatterBothRowV(Ih, Iv, n, k, up, vp, mask, sh);
+}
 SL_AVX512_END
 #endif
 
@@ -757,6 +761,19 @@ bool sampleLinearRow(const uchar* const* I, int n, float cueScale, float* sgn, f
     if (level >= 2) return sampleLinearRowAvx512(I, n, cueScale, sgn, pr, pi, mr, mi), true;
     if (level == 1) return sampleLinearRowAvx2(I, n, cueScale, sgn, pr, pi, mr, mi), true;
 #endif
+    return false;
+}
+
+// Both directions for a linear projector: blockRow, solve and finish in one hand-written pass
+// over the two blocks' bytes (descatter_simd.inc), at the AVX-512 level (decode −18 % on the
+// Zen 5 VM); false elsewhere, where blockRow's own builds are used (at the AVX2 level its
+// hand-written one, four interleaved blocks, is 4 % faster than this pass's 8-lane build).
+bool decodeBothLinearRow(const uchar* const* Ih, const uchar* const* Iv, int n, const BothConsts& k, float* up,
+                         float* vp, uchar* mask, uchar* sh) {
+#if defined(SL_HAVE_AVX2_KERNELS)
+    if (simd::activeLevel() >= 2) return decodeBothLinearRowAvx512(Ih, Iv, n, k, up, vp, mask, sh), true;
+#endif
+    (void)Ih, (void)Iv, (void)n, (void)k, (void)up, (void)vp, (void)mask, (void)sh;
     return false;
 }
 
@@ -1014,6 +1031,7 @@ DecodedMaps PhaseShiftDescatterDecoder::decode(const FrameSequence& frames) cons
               *dmv = s.row(17), *g = s.row(18);
         const uchar *Ih[6], *Iv[6];
         for (int j = 0; j < 6; ++j) Ih[j] = frames[j].ptr<uchar>(y), Iv[j] = frames[6 + j].ptr<uchar>(y);
+        if (model.linear() && decodeBothLinearRow(Ih, Iv, n, k, up, vp, mask, shading)) return;
         blockFrames(Ih, n, model, float(W) * kInvTwoPi, v, pkh, fh, c0, Bh, Bch, dmh);
         blockFrames(Iv, n, model, float(H) * kInvTwoPi, v, pkv, fv, r0v, Bv, Bcv, dmv);
         solve(fh, c0, Bh, pkh, fv, r0v, Bv, pkv, n, k, up, vp, g);
