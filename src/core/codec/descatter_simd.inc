@@ -339,3 +339,50 @@ SL_VINLINE void descatterBothRowV(const uchar* const* Ih, const uchar* const* Iv
         std::copy(s, s + m, sh + x);
     }
 }
+
+// GammaModel::linearise on a row (v: six rows of n samples), kW pixels at a time, statement for
+// statement; the tables are read by explicit gathers (the compiler's builds of the scalar loop
+// stay scalar). Needs of the including file: VF gatherF(const float* base, VI index).
+SL_VINLINE VF lerpTableV(const float* lut, int bins, VF t) {
+    t = vmin(vmax(t, splat(0.f)), splat(float(bins)));
+    VI b = __builtin_convertvector(t, VI);  // t ≥ 0: truncation is the floor
+    b = b < splatI(bins - 1) ? b : splatI(bins - 1);
+    const VF w = t - toF(b), a = gatherF(lut, b);
+    return a + w * (gatherF(lut + 1, b) - a);
+}
+SL_VINLINE VF floorV(VF x) {
+    const VF t = toF(__builtin_convertvector(x, VI));
+    return x < t ? t - splat(1.f) : t;
+}
+// Returns the first pixel left (the row's last partial vector) for the scalar code.
+SL_VINLINE int lineariseRowV(float* v, int n, const float* phase, int phaseBins, const float* resp, int respBins,
+                             const float* inv, int invBins) {
+    int x = 0;
+    for (; x + kW <= n; x += kW) {
+        VF s[6];
+        for (int k = 0; k < 6; ++k) s[k] = loadF(v + static_cast<size_t>(k) * n + x);
+        const VF Sc = splat(kInvSqrt3) * (s[4] - s[5]), Cc = (splat(2.f) * s[3] - s[4] - s[5]) / splat(3.f);
+        VF measured;
+        atan2pn<1, false>(&Sc, &Cc, &measured);
+        const VF theta = lerpTableV(phase, phaseBins, measured * splat(phaseBins * kInvTwoPi));
+        const VF rs = splat(respBins * kInvTwoPi);
+        VF m[3], mm = splat(0.f), mi = splat(0.f);
+        for (int k = 0; k < 3; ++k) {
+            VF t = theta - splat(kernels::kTwoPi * k / 3.0f);
+            t = t - splat(kernels::kTwoPi) * floorV(t * splat(kInvTwoPi));
+            m[k] = lerpTableV(resp, respBins, t * rs);
+            mm = mm + m[k] / splat(3.f);
+            mi = mi + s[3 + k] / splat(3.f);
+        }
+        VF sxx = splat(0.f), sxy = splat(0.f);
+        for (int k = 0; k < 3; ++k) sxx = sxx + (m[k] - mm) * (m[k] - mm), sxy = sxy + (m[k] - mm) * (s[3 + k] - mi);
+        const VF G = sxx > splat(1e-6f) ? sxy / vmax(sxx, splat(1e-6f)) : splat(0.f), A = mi - G * mm;
+        const VI fit = G > splat(1.f);
+        const VF Gs = fit ? G : splat(1.f), iG = splat(float(invBins)) / Gs;
+        for (int k = 0; k < 6; ++k) {
+            const VF w = A + Gs * lerpTableV(inv, invBins, (s[k] - A) * iG);
+            storeF(v + static_cast<size_t>(k) * n + x, fit ? w : s[k]);
+        }
+    }
+    return x;
+}

@@ -110,6 +110,14 @@ public:
         for (int b = 0; b <= kInvBins; ++b) inv_[b] = static_cast<float>(std::pow(double(b) / kInvBins, 1.0 / gamma));
     }
     bool linear() const { return linear_; }
+    // The tables and their bin counts, for the vector builds of linearise (descatter_simd.inc).
+    struct Tables {
+        const float *phase, *resp, *inv;
+        int phaseBins, respBins, invBins;
+    };
+    Tables tables() const {
+        return {phase_.data(), resp_.data(), inv_.data(), kPhaseBins, kRespBins, kInvBins};
+    }
 
     // Linearises the six samples of one pixel in place (a no-op for a linear response or a
     // pixel too dark to fit, which the amplitude test masks).
@@ -684,6 +692,9 @@ inline __attribute__((always_inline)) void fieldAt(const float* seg, int x, VF& 
     pc = (VF{} + f[0]) + t * f[3], ps = (VF{} + f[1]) + t * f[4], pd = (VF{} + f[2]) + t * f[5];
 }
 inline __attribute__((always_inline)) void storeSatBytes(uchar* p, VF v) { avx2::storeSat8(p, (__m256)v); }
+inline __attribute__((always_inline)) VF gatherF(const float* base, VI i) {
+    return (VF)_mm256_i32gather_ps(base, (__m256i)i, 4);
+}
 #include "core/codec/simd_vec_math.inc"
 #include "core/codec/descatter_simd.inc"
 }  // namespace avx2d
@@ -694,6 +705,10 @@ void decodeLinearRowAvx2(const uchar* const* I, const float* seg, int n, float c
 void sampleLinearRowAvx2(const uchar* const* I, int n, float cueScale, float* sgn, float* pr, float* pi, float* mr,
                          float* mi) {
     avx2d::descatterSampleRowV(I, n, cueScale, sgn, pr, pi, mr, mi);
+}
+int lineariseRowAvx2(float* v, int n, const float* phase, int phaseBins, const float* resp, int respBins,
+                     const float* inv, int invBins) {
+    return avx2d::lineariseRowV(v, n, phase, phaseBins, resp, respBins, inv, invBins);
 }
 #pragma GCC pop_options
 
@@ -711,6 +726,9 @@ inline __attribute__((always_inline)) void storeMaskBytes(uchar* p, VI m) {
 }
 inline __attribute__((always_inline)) void storeSatBytes(uchar* p, VF v) {
     _mm_storeu_si128(reinterpret_cast<__m128i*>(p), avx512::sat16((__m512)v));
+}
+inline __attribute__((always_inline)) VF gatherF(const float* base, VI i) {
+    return (VF)_mm512_i32gather_ps((__m512i)i, base, 4);
 }
 inline __attribute__((always_inline)) VF vsqrt(VF v) { return (VF)_mm512_sqrt_ps((__m512)v); }
 // Sixteen pixels from x = 16c: the upper half of segment c (offsets 8 … 15), then the lower half
@@ -734,6 +752,10 @@ void decodeLinearRowAvx512(const uchar* const* I, const float* seg, int n, float
 void sampleLinearRowAvx512(const uchar* const* I, int n, float cueScale, float* sgn, float* pr, float* pi,
                            float* mr, float* mi) {
     avx512d::descatterSampleRowV(I, n, cueScale, sgn, pr, pi, mr, mi);
+}
+int lineariseRowAvx512(float* v, int n, const float* phase, int phaseBins, const float* resp, int respBins,
+                       const float* inv, int invBins) {
+    return avx512d::lineariseRowV(v, n, phase, phaseBins, resp, respBins, inv, invBins);
 }
 void decodeBothLinearRowAvx512(const uchar* const* Ih, const uchar* const* Iv, int n, const BothConsts& k,
                                float* up, float* vp, uchar* mask, uchar* sh) {
@@ -782,7 +804,16 @@ bool decodeBothLinearRow(const uchar* const* Ih, const uchar* const* Iv, int n, 
 void loadBlockRow(const uchar* const* I, int n, const GammaModel& model, float* v, float* peak) {
     toFloat6(I[0], I[1], I[2], I[3], I[4], I[5], n, v, v + n, v + 2 * n, v + 3 * n, v + 4 * n, v + 5 * n, peak);
     if (model.linear()) return;
-    for (int x = 0; x < n; ++x) {
+    int x = 0;
+#if defined(SL_HAVE_AVX2_KERNELS)
+    const GammaModel::Tables t = model.tables();
+    const int level = simd::activeLevel();
+    if (level >= 2)
+        x = lineariseRowAvx512(v, n, t.phase, t.phaseBins, t.resp, t.respBins, t.inv, t.invBins);
+    else if (level == 1)
+        x = lineariseRowAvx2(v, n, t.phase, t.phaseBins, t.resp, t.respBins, t.inv, t.invBins);
+#endif
+    for (; x < n; ++x) {
         float s[6];
         for (int k = 0; k < 6; ++k) s[k] = v[static_cast<size_t>(k) * n + x];
         model.linearise(s);
