@@ -13,6 +13,26 @@
 // and of kInvSqrt3, kInvTwoPi, kFieldBlock. The arithmetic is decodeRowKernelBody's, statement
 // for statement (the atan2 is avx2::atan2p8n's form of the same polynomials).
 
+// One chunk of a 6-frame block from the frames' bytes at src[k] + d: the fine and cue frames'
+// 3-step sums (B·e^{iφ} = C + iS), their mean difference and the largest sample.
+struct BlockChunk {
+    VF S, C, Sc, Cc, dm, pk;
+};
+SL_VINLINE BlockChunk loadBlockChunk(const uchar* const* src, int d) {
+    const VI b0 = loadU8(src[0] + d), b1 = loadU8(src[1] + d), b2 = loadU8(src[2] + d);
+    const VI b3 = loadU8(src[3] + d), b4 = loadU8(src[4] + d), b5 = loadU8(src[5] + d);
+    const VF F0 = toF(b0), F1 = toF(b1), F2 = toF(b2), C0 = toF(b3), C1 = toF(b4), C2 = toF(b5);
+    VI m = b0 > b1 ? b0 : b1;
+    m = m > b2 ? m : b2;
+    m = m > b3 ? m : b3;
+    m = m > b4 ? m : b4;
+    m = m > b5 ? m : b5;
+    const VF third = splat(1.f / 3), is3 = splat(kInvSqrt3), two = splat(2.f);
+    return {is3 * (F1 - F2),          (two * F0 - F1 - F2) * third,
+            is3 * (C1 - C2),          (two * C0 - C1 - C2) * third,
+            ((F0 + F1 + F2) - (C0 + C1 + C2)) * third, toF(m)};
+}
+
 // The row is decoded in strips of kStrip pixels, each in two passes over its chunks of kW
 // pixels, with the block quantities in between in a small buffer (it stays in L1): one pass
 // with every quantity live spills most of them on the 16 registers of the AVX2 build.
@@ -27,23 +47,12 @@ struct DescatterStrip {
 // pixel's own tests as a margin (3B > 25, no clipped sample, |xr| < 1.2); and the shading.
 template <int U>
 SL_VINLINE void descatterBlockChunks(const uchar* const* src, int o, float cueScale, DescatterStrip& t, uchar* sh) {
-    const VF third = splat(1.f / 3), is3 = splat(kInvSqrt3), two = splat(2.f);
+    const VF two = splat(2.f);
     const VI absMask = splatI(0x7fffffff);
     VF S[U], C[U], Sc[U], Cc[U], dm[U], pk[U], phase[U], cuePhase[U];
     SL_EACH {
-        const int d = j * kW;
-        const VI b0 = loadU8(src[0] + d), b1 = loadU8(src[1] + d), b2 = loadU8(src[2] + d);
-        const VI b3 = loadU8(src[3] + d), b4 = loadU8(src[4] + d), b5 = loadU8(src[5] + d);
-        const VF F0 = toF(b0), F1 = toF(b1), F2 = toF(b2), C0 = toF(b3), C1 = toF(b4), C2 = toF(b5);
-        VI m = b0 > b1 ? b0 : b1;
-        m = m > b2 ? m : b2;
-        m = m > b3 ? m : b3;
-        m = m > b4 ? m : b4;
-        m = m > b5 ? m : b5;
-        pk[j] = toF(m);
-        S[j] = is3 * (F1 - F2), C[j] = (two * F0 - F1 - F2) * third;
-        Sc[j] = is3 * (C1 - C2), Cc[j] = (two * C0 - C1 - C2) * third;
-        dm[j] = ((F0 + F1 + F2) - (C0 + C1 + C2)) * third;
+        const BlockChunk c = loadBlockChunk(src, j * kW);
+        S[j] = c.S, C[j] = c.C, Sc[j] = c.Sc, Cc[j] = c.Cc, dm[j] = c.dm, pk[j] = c.pk;
     }
     atan2pn<U, false>(S, C, phase);
     atan2pn<U, true>(Sc, Cc, cuePhase);  // the cue only picks the half period
@@ -156,25 +165,14 @@ SL_VINLINE void descatterRowV(const uchar* const* I, const float* seg, int n, fl
 // cueSampleBody from the frames' bytes (blockBody and cueSampleBody fused): kW pixels from src.
 SL_VINLINE void descatterSampleChunk(const uchar* const* src, float cueScale, float* sgn, float* pr, float* pi,
                                      float* mr, float* mi) {
-    const VI b0 = loadU8(src[0]), b1 = loadU8(src[1]), b2 = loadU8(src[2]);
-    const VI b3 = loadU8(src[3]), b4 = loadU8(src[4]), b5 = loadU8(src[5]);
-    const VF F0 = toF(b0), F1 = toF(b1), F2 = toF(b2), C0 = toF(b3), C1 = toF(b4), C2 = toF(b5);
-    VI pkI = b0 > b1 ? b0 : b1;
-    pkI = pkI > b2 ? pkI : b2;
-    pkI = pkI > b3 ? pkI : b3;
-    pkI = pkI > b4 ? pkI : b4;
-    pkI = pkI > b5 ? pkI : b5;
-    const VF pk = toF(pkI);
-    const VF third = splat(1.f / 3), is3 = splat(kInvSqrt3);
-    VF y[2], xx[2], ph[2];
-    y[0] = is3 * (F1 - F2), xx[0] = (splat(2.f) * F0 - F1 - F2) * third;  // S, C
-    y[1] = is3 * (C1 - C2), xx[1] = (splat(2.f) * C0 - C1 - C2) * third;  // Sc, Cc
+    const BlockChunk c = loadBlockChunk(src, 0);
+    const VF pk = c.pk;
+    VF y[2] = {c.S, c.Sc}, xx[2] = {c.C, c.Cc}, ph[2];
     atan2pn<2, false>(y, xx, ph);
     const VF S = y[0], C = xx[0], Sc = y[1], Cc = xx[1];
     const VF P = ph[0] * splat(-kInvTwoPi), z = ph[1] * splat(cueScale);
     const VF B = vsqrt(S * S + C * C), Bc = vsqrt(Sc * Sc + Cc * Cc);
-    const VF dm = ((F0 + F1 + F2) - (C0 + C1 + C2)) * third;
-    const VF xr = splat(2.f) * dm / vmax(Bc, splat(1e-20f));
+    const VF xr = splat(2.f) * c.dm / vmax(Bc, splat(1e-20f));
     const VF xc = vmin(vmax(xr, splat(-1.f)), splat(1.f));
     const VI absMask = splatI(0x7fffffff);
     const VF ax = asF(asI(xc) & absMask);
@@ -235,21 +233,11 @@ struct DescatterBothStrip {
 template <int U>
 SL_VINLINE void descatterBothBlockChunks(const uchar* const* src, int o, int b, float cueScale,
                                          DescatterBothStrip& t) {
-    const VF third = splat(1.f / 3), is3 = splat(kInvSqrt3), two = splat(2.f);
     VF S[U], C[U], Sc[U], Cc[U], phase[U], cuePhase[U];
     SL_EACH {
-        const int d = j * kW;
-        const VI b0 = loadU8(src[0] + d), b1 = loadU8(src[1] + d), b2 = loadU8(src[2] + d);
-        const VI b3 = loadU8(src[3] + d), b4 = loadU8(src[4] + d), b5 = loadU8(src[5] + d);
-        const VF F0 = toF(b0), F1 = toF(b1), F2 = toF(b2), C0 = toF(b3), C1 = toF(b4), C2 = toF(b5);
-        VI m = b0 > b1 ? b0 : b1;
-        m = m > b2 ? m : b2;
-        m = m > b3 ? m : b3;
-        m = m > b4 ? m : b4;
-        m = m > b5 ? m : b5;
-        storeF(t.pk[b] + o + d, toF(m));
-        S[j] = is3 * (F1 - F2), C[j] = (two * F0 - F1 - F2) * third;
-        Sc[j] = is3 * (C1 - C2), Cc[j] = (two * C0 - C1 - C2) * third;
+        const BlockChunk c = loadBlockChunk(src, j * kW);
+        storeF(t.pk[b] + o + j * kW, c.pk);
+        S[j] = c.S, C[j] = c.C, Sc[j] = c.Sc, Cc[j] = c.Cc;
     }
     atan2pn<U, false>(S, C, phase);
     atan2pn<U, false>(Sc, Cc, cuePhase);
