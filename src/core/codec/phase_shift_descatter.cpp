@@ -893,7 +893,7 @@ public:
             for (int c = 0; c < 3; ++c) f[c] = v0[c], f[3 + c] = v1[c] - v0[c];
         }
     }
-    // Floats after a row's segments that its readers may load (descatterChunk reads 16 floats).
+    // Floats after a row's segments that its readers may load (the 16-lane fieldAt reads 16).
     static constexpr size_t kSegPad = 16;
 
 private:
