@@ -242,13 +242,7 @@ bool quadrature(const StepWeights& w) {
 #pragma GCC optimize("fp-contract=fast")
 namespace {
 namespace avx2g {
-constexpr int kW = 8;
-typedef float VF __attribute__((vector_size(32)));
-typedef int32_t VI __attribute__((vector_size(32)));
-inline __attribute__((always_inline)) VI loadU8(const uchar* p) {
-    return (VI)_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p)));
-}
-inline __attribute__((always_inline)) VF vsqrt(VF v) { return (VF)_mm256_sqrt_ps((__m256)v); }
+#include "core/codec/simd_lanes_avx2.inc"
 #include "core/codec/phase_group_simd.inc"
 }  // namespace avx2g
 }  // namespace
@@ -257,13 +251,7 @@ inline __attribute__((always_inline)) VF vsqrt(VF v) { return (VF)_mm256_sqrt_ps
 SL_AVX512_BEGIN
 namespace {
 namespace avx512g {
-constexpr int kW = 16;
-typedef float VF __attribute__((vector_size(64)));
-typedef int32_t VI __attribute__((vector_size(64)));
-inline __attribute__((always_inline)) VI loadU8(const uchar* p) {
-    return (VI)_mm512_cvtepu8_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
-}
-inline __attribute__((always_inline)) VF vsqrt(VF v) { return (VF)_mm512_sqrt_ps((__m512)v); }
+#include "core/codec/simd_lanes_avx512.inc"
 #include "core/codec/phase_group_simd.inc"
 }  // namespace avx512g
 }  // namespace

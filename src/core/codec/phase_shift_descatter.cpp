@@ -677,23 +677,13 @@ void decodeLinearRowBase(const uchar* const* I, const float* seg, int nseg, int 
 #pragma GCC optimize("fp-contract=fast")
 namespace avx2d {
 using kernels::kPi;
-constexpr int kW = 8, kDescatterInterleave = 2;
-typedef float VF __attribute__((vector_size(32)));
-typedef int32_t VI __attribute__((vector_size(32)));
-inline __attribute__((always_inline)) VI loadU8(const uchar* p) {
-    return (VI)_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p)));
-}
-inline __attribute__((always_inline)) void storeMaskBytes(uchar* p, VI m) { avx2::storeMask8(p, (__m256)m); }
-inline __attribute__((always_inline)) VF vsqrt(VF v) { return (VF)_mm256_sqrt_ps((__m256)v); }
+#include "core/codec/simd_lanes_avx2.inc"
+constexpr int kDescatterInterleave = 2;
 // Eight pixels lie in one segment, (x + 8)/16, from offset (x + 8) mod 16.
 inline __attribute__((always_inline)) void fieldAt(const float* seg, int x, VF& pc, VF& ps, VF& pd) {
     const float* f = seg + 6 * ((x + kFieldBlock / 2) / kFieldBlock);
     const VF t = (VF){0, 1, 2, 3, 4, 5, 6, 7} + float((x + kFieldBlock / 2) % kFieldBlock);
     pc = (VF{} + f[0]) + t * f[3], ps = (VF{} + f[1]) + t * f[4], pd = (VF{} + f[2]) + t * f[5];
-}
-inline __attribute__((always_inline)) void storeSatBytes(uchar* p, VF v) { avx2::storeSat8(p, (__m256)v); }
-inline __attribute__((always_inline)) VF gatherF(const float* base, VI i) {
-    return (VF)_mm256_i32gather_ps(base, (__m256i)i, 4);
 }
 #include "core/codec/simd_vec_math.inc"
 #include "core/codec/descatter_simd.inc"
@@ -715,22 +705,8 @@ int lineariseRowAvx2(float* v, int n, const float* phase, int phaseBins, const f
 SL_AVX512_BEGIN
 namespace avx512d {
 using kernels::kPi;
-constexpr int kW = 16, kDescatterInterleave = 1;
-typedef float VF __attribute__((vector_size(64)));
-typedef int32_t VI __attribute__((vector_size(64)));
-inline __attribute__((always_inline)) VI loadU8(const uchar* p) {
-    return (VI)_mm512_cvtepu8_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
-}
-inline __attribute__((always_inline)) void storeMaskBytes(uchar* p, VI m) {
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(p), _mm512_cvtepi32_epi8((__m512i)m));
-}
-inline __attribute__((always_inline)) void storeSatBytes(uchar* p, VF v) {
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(p), avx512::sat16((__m512)v));
-}
-inline __attribute__((always_inline)) VF gatherF(const float* base, VI i) {
-    return (VF)_mm512_i32gather_ps((__m512i)i, base, 4);
-}
-inline __attribute__((always_inline)) VF vsqrt(VF v) { return (VF)_mm512_sqrt_ps((__m512)v); }
+#include "core/codec/simd_lanes_avx512.inc"
+constexpr int kDescatterInterleave = 1;
 // Sixteen pixels from x = 16c: the upper half of segment c (offsets 8 … 15), then the lower half
 // of segment c + 1 (0 … 7); the two segments' twelve floats are contiguous.
 inline __attribute__((always_inline)) void fieldAt(const float* seg, int x, VF& pc, VF& ps, VF& pd) {
@@ -790,12 +766,12 @@ bool sampleLinearRow(const uchar* const* I, int n, float cueScale, float* sgn, f
 // over the two blocks' bytes (descatter_simd.inc), at the AVX-512 level (decode −18 % on the
 // Zen 5 VM); false elsewhere, where blockRow's own builds are used (at the AVX2 level its
 // hand-written one, four interleaved blocks, is 4 % faster than this pass's 8-lane build).
-bool decodeBothLinearRow(const uchar* const* Ih, const uchar* const* Iv, int n, const BothConsts& k, float* up,
-                         float* vp, uchar* mask, uchar* sh) {
+bool decodeBothLinearRow([[maybe_unused]] const uchar* const* Ih, [[maybe_unused]] const uchar* const* Iv,
+                         [[maybe_unused]] int n, [[maybe_unused]] const BothConsts& k, [[maybe_unused]] float* up,
+                         [[maybe_unused]] float* vp, [[maybe_unused]] uchar* mask, [[maybe_unused]] uchar* sh) {
 #if defined(SL_HAVE_AVX2_KERNELS)
     if (simd::activeLevel() >= 2) return decodeBothLinearRowAvx512(Ih, Iv, n, k, up, vp, mask, sh), true;
 #endif
-    (void)Ih, (void)Iv, (void)n, (void)k, (void)up, (void)vp, (void)mask, (void)sh;
     return false;
 }
 
